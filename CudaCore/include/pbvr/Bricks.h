@@ -1,0 +1,76 @@
+// Variance bricking (paper 4.5): per-brick value range and variance, and the step size
+// each brick gives sparse and local traversal.
+#pragma once
+
+#include "pbvr/Config.h"
+#include "pbvr/Ray.h"
+
+namespace pbvr
+{
+
+/// Statistics of one brick. A brick of size B covers the cells [b B, (b+1) B) of each
+/// axis, so its voxels are [b B, (b+1) B] *inclusive*: every voxel that the trilinear
+/// interpolant inside the brick reads. The interpolant is a convex combination of those
+/// voxels, so inside the brick it never leaves [min, max]: a brick whose range excludes
+/// the isovalue cannot contain the surface and is skipped without a sample.
+struct BrickStatistics
+{
+  float min = 0.0f;      ///< rounded down to float (conservative for every source type)
+  float max = 0.0f;      ///< rounded up to float
+  float variance = 0.0f; ///< population variance of the brick's finite voxels (Eq. 1)
+  float dt = 1.0f;       ///< step in index units from kappaFromVariance
+};
+
+/// Range test shared by every "does the isovalue lie between these values" question
+/// (cells, brackets, bricks); accepts both orders (PAPER.md note 4). NaN never contains.
+template <class Real>
+PBVR_HOSTDEV inline bool containsIso(Real a, Real b, Real iso)
+{
+  return (a <= iso && iso <= b) || (b <= iso && iso <= a);
+}
+
+/// Eq. 2, read as the linear map of PAPER.md note 1:
+///   kappa = kappaMin + (v - vMin) (kappaMax - kappaMin) / (vMax - vMin).
+/// When every brick has the same variance (vMax == vMin) there is nothing to rank: the
+/// most careful step, kappaMax, is used.
+PBVR_HOSTDEV inline float kappaFromVariance(float v, float vMin, float vMax, float kappaMin, float kappaMax)
+{
+  if (!(vMax > vMin))
+    return kappaMax;
+  const float s = clampf((v - vMin) / (vMax - vMin), 0.0f, 1.0f);
+  return kappaMin + s * (kappaMax - kappaMin);
+}
+
+/// The paper's dt = min(dx, dy, dz) / kappa. Traversal runs in index space, where the
+/// spacing is one voxel on every axis, so the step is 1/kappa voxels: at most 1/kappa
+/// voxels along any axis, whatever the physical spacing.
+PBVR_HOSTDEV inline float stepFromKappa(float kappa)
+{
+  return 1.0f / kappa;
+}
+
+/// A read-only view of the brick grid, as the per-pixel code sees it (host or device).
+struct BrickGrid
+{
+  const BrickStatistics* bricks = nullptr;
+  glm::ivec3 count{ 0 };     ///< bricks per axis
+  int size = 8;              ///< cells per brick edge
+  glm::ivec3 cells{ 0 };     ///< cells per axis of the volume
+
+  PBVR_HOSTDEV int64_t indexOf(glm::ivec3 b) const
+  {
+    return int64_t(b.x) + int64_t(count.x) * (int64_t(b.y) + int64_t(count.y) * int64_t(b.z));
+  }
+
+  /// Brick holding cell c.
+  PBVR_HOSTDEV glm::ivec3 brickOfCell(glm::ivec3 c) const { return c / size; }
+
+  /// Index-space box of brick b (clipped to the volume's cells).
+  PBVR_HOSTDEV void box(glm::ivec3 b, glm::vec3& lo, glm::vec3& hi) const
+  {
+    lo = glm::vec3(b * size);
+    hi = glm::vec3(glm::min((b + 1) * size, cells));
+  }
+};
+
+} // namespace pbvr

@@ -1,0 +1,41 @@
+// pbvr core configuration: the host/device annotation and the few math helpers that
+// every core header shares. The core is header-only C++17 + GLM and compiles under a
+// host compiler and under nvcc alike.
+#pragma once
+
+#if defined(__CUDACC__)
+// GLM reads CUDA_VERSION, which only <cuda.h> defines; without it GLM_FORCE_CUDA fails.
+#include <cuda.h>
+#ifndef GLM_FORCE_CUDA
+#define GLM_FORCE_CUDA
+#endif
+#define PBVR_HOSTDEV __host__ __device__
+#else
+#define PBVR_HOSTDEV
+#endif
+
+#include <glm/glm.hpp>
+
+#include <cmath>
+#include <cstdint>
+
+namespace pbvr
+{
+
+// A large finite value stands in for infinity: finite arithmetic keeps comparisons
+// meaningful under any floating-point mode.
+constexpr float kFar = 3.0e38f;
+
+PBVR_HOSTDEV inline float clampf(float v, float lo, float hi)
+{
+  // fmaxf/fminf return the non-NaN operand, so a NaN coordinate lands on `lo` and can
+  // never address memory outside the volume.
+  return fminf(fmaxf(v, lo), hi);
+}
+
+PBVR_HOSTDEV inline int clampi(int v, int lo, int hi)
+{
+  return v < lo ? lo : (v > hi ? hi : v);
+}
+
+} // namespace pbvr

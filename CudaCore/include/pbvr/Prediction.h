@@ -1,0 +1,63 @@
+// The prediction buffer's per-pixel values (paper 4.1) and Algorithm 1's choice of
+// traversal. One float per pixel: a hit stores its ray parameter t >= 0 (rays start at
+// the eye, or at the camera plane for parallel projection, and are clipped to t >= 0),
+// and the other three states are negative flags.
+#pragma once
+
+#include "pbvr/Config.h"
+
+namespace pbvr
+{
+
+enum class PredictionState : uint8_t
+{
+  Hit,               ///< the ray hit the surface at t = value
+  HitBoxMissSurface, ///< the ray crossed the volume's box but not the surface
+  MissBox,           ///< the ray missed the box
+  NoInfo             ///< nothing known (first frame, or invalidated)
+};
+
+constexpr float kHitBoxMissSurface = -1.0f;
+constexpr float kMissBox = -2.0f;
+constexpr float kNoInfo = -3.0f;
+
+PBVR_HOSTDEV inline PredictionState predictionState(float d)
+{
+  if (d >= 0.0f)
+    return PredictionState::Hit;
+  if (d == kHitBoxMissSurface)
+    return PredictionState::HitBoxMissSurface;
+  if (d == kMissBox)
+    return PredictionState::MissBox;
+  return PredictionState::NoInfo; // kNoInfo, and any value that is none of the above (NaN)
+}
+
+enum class TraversalKind : uint8_t
+{
+  None,   ///< no traversal: the ray misses the box
+  Full,
+  Sparse,
+  Local,
+  Count
+};
+
+/// Algorithm 1's dispatch. `boxHit` is this frame's ray/box test (always made: it is
+/// cheap and gives the span). Where the printed algorithm trusts "missed box" blindly, a
+/// pixel predicted to miss the box whose ray now enters it has no information about the
+/// surface, so it gets full traversal. A full frame (periodic refresh, still camera,
+/// prediction off) uses full traversal for every ray that enters the box.
+PBVR_HOSTDEV inline TraversalKind chooseTraversal(PredictionState s, bool boxHit, bool fullFrame)
+{
+  if (!boxHit)
+    return TraversalKind::None;
+  if (fullFrame)
+    return TraversalKind::Full;
+  switch (s)
+  {
+    case PredictionState::Hit: return TraversalKind::Local;
+    case PredictionState::HitBoxMissSurface: return TraversalKind::Sparse;
+    default: return TraversalKind::Full;
+  }
+}
+
+} // namespace pbvr

@@ -1,0 +1,91 @@
+// The prediction buffer of one view (paper 4.1, 4.6): two float images, one read and one
+// written per frame, swapped after the frame. It also decides, once per frame and the
+// same way for every backend, whether the frame may use the prediction at all.
+#pragma once
+
+#include "pbvr/Frame.h"
+
+#include <vector>
+
+namespace pbvr
+{
+
+enum class InvalidationReason : uint8_t
+{
+  None,
+  FirstFrame,
+  Isovalue,
+  Data,
+  VolumeMatrix,
+  Viewport,
+  Settings,
+  CameraJump, ///< the view turned further than the prediction can follow
+  Requested   ///< invalidate() called by the owner
+};
+
+enum class FrameKind : uint8_t
+{
+  Predicted,       ///< Algorithm 1 with the previous frame's buffer
+  FullPeriodic,    ///< every alpha-th frame (4.4)
+  FullStill,       ///< the camera did not move (4.2)
+  FullInvalidated, ///< the buffer holds no information
+  FullDisabled     ///< prediction switched off
+};
+
+const char* toString(InvalidationReason r);
+const char* toString(FrameKind k);
+
+/// Everything whose change makes the stored depths meaningless.
+struct PredictionKey
+{
+  double isovalue = 0.0;
+  uint64_t dataVersion = 0;
+  glm::dmat4 indexToWorld{ 1.0 };
+  int width = 0, height = 0;
+  TraversalSettings settings;
+};
+
+struct FramePlan
+{
+  bool fullFrame = true;
+  FrameKind kind = FrameKind::FullInvalidated;
+  InvalidationReason invalidation = InvalidationReason::None;
+};
+
+class PredictionBuffer
+{
+public:
+  /// Largest change of view direction between two frames that the prediction is
+  /// trusted across; beyond it the buffer is invalidated (reason CameraJump).
+  float maxPredictionAngleDeg = 10.0f;
+
+  /// Plans the next frame: resizes and invalidates as the key demands, then chooses a
+  /// full or predicted frame. `still` forces a full frame (the interactor's still render).
+  FramePlan beginFrame(const PredictionKey& key, const Camera& camera, bool still);
+  /// Swaps the halves: what was written becomes what the next frame reads.
+  void endFrame();
+  /// Resets every pixel to "no information".
+  void invalidate(InvalidationReason reason = InvalidationReason::Requested);
+
+  const float* read() const { return halves_[current_].data(); }
+  float* write() { return halves_[1 - current_].data(); }
+  int width() const { return width_; }
+  int height() const { return height_; }
+  size_t bytes() const { return (halves_[0].size() + halves_[1].size()) * sizeof(float); }
+  uint64_t frameIndex() const { return frames_; }
+
+private:
+  std::vector<float> halves_[2];
+  int current_ = 0;
+  int width_ = 0, height_ = 0;
+  bool hasKey_ = false, hasCamera_ = false;
+  PredictionKey key_;
+  glm::mat4 lastIndexToClip_{ 0.0f };
+  glm::vec3 lastViewDir_{ 0.0f };
+  int framesSinceFull_ = 0;
+  bool lastFull_ = true;
+  uint64_t frames_ = 0;
+  InvalidationReason pending_ = InvalidationReason::FirstFrame;
+};
+
+} // namespace pbvr

@@ -1,0 +1,129 @@
+// Rays in index space, ray/box intersection and the Amanatides–Woo cell walk.
+#pragma once
+
+#include "pbvr/Config.h"
+
+namespace pbvr
+{
+
+/// A ray in index space; `dir` has unit length, so t is measured in voxels.
+struct Ray
+{
+  glm::vec3 origin{ 0.0f };
+  glm::vec3 dir{ 0.0f, 0.0f, 1.0f };
+
+  PBVR_HOSTDEV glm::vec3 at(float t) const { return origin + t * dir; }
+};
+
+/// A parameter interval [t0, t1]; empty when t0 > t1 or either end is NaN.
+struct Interval
+{
+  float t0 = 0.0f;
+  float t1 = -1.0f;
+
+  PBVR_HOSTDEV bool empty() const { return !(t0 <= t1); }
+};
+
+/// Slab test of the ray against the box [lo, hi], restricted to [tMin, tMax].
+/// An axis with a zero direction component is handled explicitly (no 0 * inf = NaN): the
+/// ray is then inside that slab for all t or for none. A ray that only grazes an edge or
+/// a face returns a zero-length interval, not a miss.
+PBVR_HOSTDEV inline Interval intersectBox(const Ray& ray, glm::vec3 lo, glm::vec3 hi, float tMin, float tMax)
+{
+  Interval r{ tMin, tMax };
+  for (int a = 0; a < 3; ++a)
+  {
+    const float o = ray.origin[a], d = ray.dir[a];
+    if (d == 0.0f)
+    {
+      if (!(o >= lo[a] && o <= hi[a]))
+        return Interval{};
+      continue;
+    }
+    const float inv = 1.0f / d;
+    float ta = (lo[a] - o) * inv, tb = (hi[a] - o) * inv;
+    if (ta > tb)
+    {
+      const float s = ta;
+      ta = tb;
+      tb = s;
+    }
+    r.t0 = fmaxf(r.t0, ta);
+    r.t1 = fminf(r.t1, tb);
+  }
+  return r.empty() ? Interval{} : r;
+}
+
+/// The Amanatides–Woo voxel walk over cells [i, i+1] of a grid of `cells` cells per
+/// axis. Its state lives in the caller (no allocation per ray); `next` yields the cells
+/// in ray order with the parameter interval the ray spends in each.
+struct CellWalk
+{
+  glm::ivec3 cell{ 0 }, step{ 0 }, cells{ 0 };
+  glm::vec3 origin{ 0.0f }, tNext{ kFar }, invDir{ 0.0f };
+  float t = 0.0f, tEnd = -1.0f;
+  bool done = true;
+
+  PBVR_HOSTDEV void begin(const Ray& ray, Interval span, glm::ivec3 cellCount)
+  {
+    origin = ray.origin;
+    cells = cellCount;
+    done = span.empty();
+    if (done)
+      return;
+    t = span.t0;
+    tEnd = span.t1;
+    const glm::vec3 p = ray.at(t);
+    for (int a = 0; a < 3; ++a)
+    {
+      const float d = ray.dir[a];
+      cell[a] = clampi(int(floorf(clampf(p[a], 0.0f, float(cells[a])))), 0, cells[a] - 1);
+      step[a] = d > 0.0f ? 1 : (d < 0.0f ? -1 : 0);
+      if (step[a] == 0)
+      {
+        tNext[a] = kFar;
+        invDir[a] = 0.0f;
+      }
+      else
+      {
+        invDir[a] = 1.0f / d;
+        tNext[a] = boundaryT(a);
+      }
+    }
+  }
+
+  /// Yields the next cell and its interval [tIn, tOut]; false when the walk is over.
+  PBVR_HOSTDEV bool next(glm::ivec3& outCell, float& tIn, float& tOut)
+  {
+    if (done)
+      return false;
+    const int a = (tNext.x <= tNext.y && tNext.x <= tNext.z) ? 0 : (tNext.y <= tNext.z ? 1 : 2);
+    outCell = cell;
+    tIn = t;
+    // Rounding can put a boundary a hair before t: report an empty stay, never a
+    // negative one.
+    tOut = fmaxf(t, fminf(tNext[a], tEnd));
+    t = tOut;
+    if (tOut >= tEnd || step[a] == 0)
+    {
+      done = true;
+      return true;
+    }
+    cell[a] += step[a];
+    if (cell[a] < 0 || cell[a] >= cells[a])
+      done = true;
+    else
+      tNext[a] = boundaryT(a);
+    return true;
+  }
+
+  // Each boundary is computed from the origin, not accumulated by adding 1/|d| per
+  // cell, so the error does not grow with the length of the walk.
+  PBVR_HOSTDEV float boundaryT(int a) const
+  {
+    const float boundary = float(cell[a] + (step[a] > 0 ? 1 : 0));
+    return (boundary - origin[a]) * invDir[a];
+  }
+};
+
+} // namespace pbvr

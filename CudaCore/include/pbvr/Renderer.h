@@ -1,0 +1,98 @@
+// The backend interface. A frame request carries the whole scene in core terms; a View
+// holds what belongs to one view (renderer + viewport): its prediction buffer and its
+// output images. The host-side planning (validation, invalidation, full or predicted
+// frame) is shared by every backend; only the per-pixel loop differs.
+#pragma once
+
+#include "pbvr/Frame.h"
+#include "pbvr/PredictionBuffer.h"
+#include "pbvr/Status.h"
+#include "pbvr/VolumeBricks.h"
+
+#include <vector>
+
+namespace pbvr
+{
+
+struct FrameRequest
+{
+  VolumeDesc volume;
+  uint64_t dataVersion = 0;             ///< changes whenever the scalars change
+  glm::dmat4 indexToWorld{ 1.0 };       ///< volume matrix x index-to-physical
+  glm::dmat4 worldToClip{ 1.0 };
+  glm::dvec3 eyeWorld{ 0.0 };           ///< camera position
+  bool parallel = false;
+  int width = 0, height = 0;
+  double isovalue = 0.0;
+  TraversalSettings settings;
+  ShadingParams shading;
+  bool still = false;                   ///< still render: full traversal
+  const float* opaqueDepth = nullptr;   ///< width x height window depths, or null
+};
+
+struct FrameStatistics
+{
+  uint64_t pixels[int(TraversalKind::Count)] = {}; ///< pixels per traversal kind
+  uint64_t hits = 0;
+  uint64_t samples = 0;       ///< trilinear field evaluations (traversal + refinement + normals)
+  uint64_t cells = 0;         ///< cells whose corners full traversal read
+  uint64_t bricksSkipped = 0; ///< brick crossings skipped without a sample, over all rays
+  double timeMs = 0.0;        ///< the frame's own time: planning, bricks if rebuilt, pixels
+  double brickBuildMs = 0.0;
+  bool bricksRebuilt = false;
+  FrameKind kind = FrameKind::FullInvalidated;
+  InvalidationReason invalidation = InvalidationReason::None;
+  uint64_t frameIndex = 0;
+  size_t bufferBytes = 0;     ///< prediction buffer + output images + bricks
+};
+
+/// Per-view state and outputs.
+struct View
+{
+  PredictionBuffer prediction;
+  std::vector<uint8_t> rgba;
+  std::vector<float> depth;
+  std::vector<uint8_t> traversal; ///< TraversalKind per pixel of the last frame
+};
+
+class Renderer
+{
+public:
+  virtual ~Renderer() = default;
+  virtual const char* name() const = 0;
+  /// Renders one frame into `view`. On a status other than Ok the view's images are
+  /// cleared to "missed" (a blank but valid frame) and the prediction is invalidated.
+  virtual Status render(const FrameRequest& request, VolumeBricks& bricks, View& view, FrameStatistics& stats) = 0;
+};
+
+/// The CPU backend: oneTBB over image tiles, the same renderPixel as the CUDA kernel.
+/// Output is bitwise identical for any thread count (pixels are independent and the
+/// statistics are integer sums).
+class CpuRenderer : public Renderer
+{
+public:
+  /// threads <= 0: as many as oneTBB's default arena.
+  explicit CpuRenderer(int threads = 0)
+    : threads_(threads)
+  {
+  }
+  const char* name() const override { return "cpu"; }
+  void setThreads(int threads) { threads_ = threads; }
+  int threads() const { return threads_; }
+  /// Tile edge in pixels (the unit of parallel work).
+  int tileSize = 16;
+  Status render(const FrameRequest& request, VolumeBricks& bricks, View& view, FrameStatistics& stats) override;
+
+private:
+  int threads_;
+};
+
+/// Shared host part of a frame: validates the request, brings bricks up to date, plans
+/// the frame with the view's prediction buffer and fills `params`.
+Status prepareFrame(const FrameRequest& request, VolumeBricks& bricks, View& view, FrameParams& params,
+  FrameStatistics& stats);
+
+/// Validation alone (also used by callers that want the message before rendering).
+Status validate(const FrameRequest& request);
+
+} // namespace pbvr

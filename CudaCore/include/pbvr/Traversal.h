@@ -1,0 +1,382 @@
+// The three traversals of the paper and the hit refinement they share:
+//  - fullTraversal   (4.2): Amanatides–Woo over every cell, hit solved inside the cell;
+//  - sparseTraversal (4.3, Algorithm 2): steps of the brick's dt, bisection refinement;
+//  - localTraversal  (4.4, as the text describes it): two sparse walks from the
+//    predicted t, one toward the eye and one away, until one finds the surface or both
+//    leave the volume.
+// Sparse and local traversal skip bricks whose range excludes the isovalue without
+// taking a sample there.
+#pragma once
+
+#include "pbvr/Bricks.h"
+#include "pbvr/Config.h"
+#include "pbvr/Ray.h"
+#include "pbvr/Volume.h"
+
+namespace pbvr
+{
+
+enum class IntersectionMode : uint8_t
+{
+  Linear, ///< Appendix A.1: the field is taken as linear between cell entry and exit
+  Exact   ///< the trilinear interpolant along the ray (a cubic) is solved in each cell
+};
+
+/// Work done for one ray. `samples` counts trilinear evaluations of the field (each
+/// reads 8 voxels); `cells` counts cells whose 8 corners full traversal read.
+struct TraversalCounters
+{
+  uint32_t samples = 0;
+  uint32_t cells = 0;
+  uint32_t bricksSkipped = 0;
+};
+
+/// Result of a traversal: `hit` false means the ray missed the surface.
+struct TraversalResult
+{
+  float t = -1.0f;
+  bool hit = false;
+};
+
+/// Appendix A.1: the root of the line through (ta, fa) and (tb, fb), where f is the field
+/// minus the isovalue and fa, fb do not have the same strict sign. A plateau exactly at
+/// the isovalue (fa == fb == 0, where the printed formula divides by zero, PAPER.md
+/// note 5) is defined to be hit where the ray enters it: at ta.
+template <class Real>
+PBVR_HOSTDEV inline float linearRoot(float ta, float tb, Real fa, Real fb)
+{
+  if (fa == fb)
+    return ta;
+  const float s = float(fa / (fa - fb));
+  return ta + (tb - ta) * clampf(s, 0.0f, 1.0f);
+}
+
+/// A bracket [ta, tb] (ta < tb, ta nearer the eye) with field-minus-iso at its ends.
+template <class Real>
+struct Bracket
+{
+  float ta, tb;
+  Real fa, fb;
+};
+
+/// Bisection on the sampled field inside a bracket that contains the isovalue, then the
+/// linear solve of A.1 in the final sub-bracket (free: both ends are known). After n
+/// iterations the result lies in a sub-bracket of width (tb - ta) / 2^n that contains a
+/// root of the trilinear field along the ray. The near half is tested first, so of
+/// several roots the one nearer the eye is kept.
+template <class V>
+PBVR_HOSTDEV float refineBisection(
+  const V& vol, const Ray& ray, Bracket<typename V::Real> b, typename V::Real iso, int iterations, TraversalCounters& n)
+{
+  using Real = typename V::Real;
+  for (int i = 0; i < iterations; ++i)
+  {
+    const float tm = 0.5f * (b.ta + b.tb);
+    const Real fm = vol.sample(ray.at(tm)) - iso;
+    ++n.samples;
+    if (containsIso(b.fa, fm, Real(0)))
+    {
+      b.tb = tm;
+      b.fb = fm;
+    }
+    else
+    {
+      b.ta = tm;
+      b.fa = fm;
+    }
+  }
+  return linearRoot(b.ta, b.tb, b.fa, b.fb);
+}
+
+/// First root in [0, 1] of the cubic g(u) given by its values at u = 0, 1/3, 2/3, 1.
+/// The trilinear field restricted to a line is exactly cubic, so four evaluations from
+/// the cell's corners determine it (no per-axis expansion needed). The interval is split
+/// at the cubic's extrema, where it is monotone, and the first piece with a sign change
+/// is bisected. Returns -1 when g has no root in [0, 1].
+template <class Real>
+PBVR_HOSTDEV inline float firstCubicRoot(const Real g[4])
+{
+  // Monomial coefficients of the interpolating cubic through the four values.
+  const Real A = Real(4.5) * (-g[0] + Real(3) * g[1] - Real(3) * g[2] + g[3]);
+  const Real B = Real(4.5) * (Real(2) * g[0] - Real(5) * g[1] + Real(4) * g[2] - g[3]);
+  const Real C = Real(-5.5) * g[0] + Real(9) * g[1] - Real(4.5) * g[2] + g[3];
+  const Real D = g[0];
+  auto eval = [&](Real u) { return ((A * u + B) * u + C) * u + D; };
+
+  // Extrema: roots of 3A u^2 + 2B u + C in (0, 1), sorted.
+  Real split[4] = { Real(0), Real(1), Real(1), Real(1) };
+  int ns = 1;
+  const Real qa = Real(3) * A, qb = Real(2) * B, qc = C;
+  const Real scale = fabs(qa) + fabs(qb) + fabs(qc);
+  if (scale > Real(0))
+  {
+    if (fabs(qa) <= Real(1e-6) * scale)
+    {
+      if (qb != Real(0))
+        split[ns++] = -qc / qb;
+    }
+    else
+    {
+      const Real disc = qb * qb - Real(4) * qa * qc;
+      if (disc >= Real(0))
+      {
+        // Numerically stable pair of roots.
+        const Real q = Real(-0.5) * (qb + (qb >= Real(0) ? sqrt(disc) : -sqrt(disc)));
+        split[ns++] = q / qa;
+        if (q != Real(0))
+          split[ns++] = qc / q;
+      }
+    }
+  }
+  // Keep the extrema inside (0, 1), in increasing order, then close with 1.
+  Real u[4];
+  int nu = 0;
+  u[nu++] = Real(0);
+  for (int i = 1; i < ns; ++i)
+    if (split[i] > Real(0) && split[i] < Real(1))
+      u[nu++] = split[i];
+  if (nu == 3 && u[1] > u[2])
+  {
+    const Real s = u[1];
+    u[1] = u[2];
+    u[2] = s;
+  }
+  u[nu++] = Real(1);
+
+  Real a = u[0], fa = eval(a);
+  for (int i = 1; i < nu; ++i)
+  {
+    Real b = u[i], fb = eval(b);
+    if (containsIso(fa, fb, Real(0)))
+    {
+      // Monotone piece with a sign change: bisect to float resolution of a cell.
+      for (int k = 0; k < 24; ++k)
+      {
+        const Real m = Real(0.5) * (a + b), fm = eval(m);
+        if (containsIso(fa, fm, Real(0)))
+        {
+          b = m;
+          fb = fm;
+        }
+        else
+        {
+          a = m;
+          fa = fm;
+        }
+      }
+      return linearRoot(float(a), float(b), fa, fb);
+    }
+    a = b;
+    fa = fb;
+  }
+  return -1.0f;
+}
+
+/// Solves for the surface inside one cell crossed on [tIn, tOut], given the cell's raw
+/// corner values. Returns the hit t, or a negative value when the cell holds none.
+template <class Real>
+PBVR_HOSTDEV inline float solveInCell(const Real c[8], glm::vec3 cellOrigin, const Ray& ray, float tIn, float tOut,
+  Real iso, IntersectionMode mode)
+{
+  const glm::vec3 a = glm::clamp(ray.at(tIn) - cellOrigin, 0.0f, 1.0f);
+  const glm::vec3 b = glm::clamp(ray.at(tOut) - cellOrigin, 0.0f, 1.0f);
+  if (mode == IntersectionMode::Exact)
+  {
+    Real g[4];
+    for (int k = 0; k < 4; ++k)
+      g[k] = trilinear(c, a + (float(k) / 3.0f) * (b - a)) - iso;
+    const float u = firstCubicRoot(g);
+    return u < 0.0f ? -1.0f : tIn + u * (tOut - tIn);
+  }
+  const Real fin = trilinear(c, a) - iso, fout = trilinear(c, b) - iso;
+  if (!containsIso(fin, fout, Real(0)))
+    return -1.0f;
+  return linearRoot(tIn, tOut, fin, fout);
+}
+
+/// Full traversal (4.2): every cell the ray crosses, in order, is tested; the first cell
+/// whose corner range holds the isovalue and whose in-cell solve succeeds gives the hit.
+template <class V>
+PBVR_HOSTDEV TraversalResult fullTraversal(
+  const V& vol, const Ray& ray, Interval span, typename V::Real iso, IntersectionMode mode, TraversalCounters& n)
+{
+  using Real = typename V::Real;
+  CellWalk walk;
+  walk.begin(ray, span, vol.cellCount());
+  glm::ivec3 cell;
+  float tIn, tOut;
+  while (walk.next(cell, tIn, tOut))
+  {
+    Real c[8];
+    vol.cellCorners(cell, c);
+    ++n.cells;
+    Real lo = c[0], hi = c[0];
+    for (int i = 1; i < 8; ++i)
+    {
+      lo = c[i] < lo ? c[i] : lo;
+      hi = c[i] > hi ? c[i] : hi;
+    }
+    if (!containsIso(lo, hi, iso))
+      continue;
+    const float t = solveInCell(c, glm::vec3(cell), ray, tIn, tOut, iso, mode);
+    if (t >= 0.0f)
+      return { t, true };
+  }
+  return {};
+}
+
+/// One sparse walk along the ray from `t` toward `tEnd` (direction s = +1 away from the
+/// eye, -1 toward it). Each step yields a bracket of at most the current brick's dt that
+/// never reaches past the brick, so every sample lies in a brick that may hold the
+/// surface; bricks that cannot are crossed without samples.
+template <class V>
+struct SparseWalk
+{
+  using Real = typename V::Real;
+
+  float t = 0.0f, tEnd = 0.0f, s = 1.0f;
+  float tBrickEnd = 0.0f; ///< where the current brick is left, along s
+  float dt = 1.0f;
+  Real f = Real(0);       ///< field minus iso at t, valid when hasSample
+  bool hasSample = false, inBrick = false, done = true;
+
+  PBVR_HOSTDEV void begin(float from, float to, float direction)
+  {
+    t = from;
+    tEnd = to;
+    s = direction;
+    hasSample = inBrick = false;
+    done = !(s * (tEnd - t) > 0.0f);
+  }
+
+  /// Advances one step; false when the walk has left its span.
+  PBVR_HOSTDEV bool step(const V& vol, const BrickGrid& grid, const Ray& ray, Real iso, Bracket<Real>& out,
+    TraversalCounters& n)
+  {
+    while (!done)
+    {
+      if (!inBrick && !enterBrick(vol, grid, ray, iso, n))
+        continue;
+      if (!hasSample)
+      {
+        f = vol.sample(ray.at(t)) - iso;
+        ++n.samples;
+        hasSample = true;
+      }
+      float tn = t + s * dt;
+      if (s * (tn - tBrickEnd) >= 0.0f)
+      {
+        tn = tBrickEnd;
+        inBrick = false;
+      }
+      const Real fn = vol.sample(ray.at(tn)) - iso;
+      ++n.samples;
+      if (s > 0.0f)
+        out = { t, tn, f, fn };
+      else
+        out = { tn, t, fn, f };
+      f = fn;
+      advanceTo(tn);
+      return true;
+    }
+    return false;
+  }
+
+private:
+  // Moves to tn; the walk ends at tEnd, and also when float resolution at t makes a
+  // step too small to move (t + dt == t), so it always terminates.
+  PBVR_HOSTDEV void advanceTo(float tn)
+  {
+    if (tn == t || !(s * (tEnd - tn) > 0.0f))
+      done = true;
+    t = tn;
+  }
+
+  // Classifies the brick just ahead of t. Returns false if it was skipped (no samples).
+  PBVR_HOSTDEV bool enterBrick(const V& vol, const BrickGrid& grid, const Ray& ray, Real iso, TraversalCounters& n)
+  {
+    // Classify at a point slightly ahead so that a t lying on a brick face picks the
+    // brick the walk is about to enter; never step past the end of the span.
+    const float ahead = fminf(1e-3f, 0.5f * fabsf(tEnd - t));
+    const glm::ivec3 b = grid.brickOfCell(vol.cellOf(ray.at(t + s * ahead)));
+    glm::vec3 lo, hi;
+    grid.box(b, lo, hi);
+    const Interval in = intersectBox(ray, lo, hi, -kFar, kFar);
+    float exit = s > 0.0f ? fminf(in.t1, tEnd) : fmaxf(in.t0, tEnd);
+    // A brick must take the walk forward; rounding at a corner could say otherwise.
+    if (in.empty() || !(s * (exit - t) > 0.0f))
+      exit = s > 0.0f ? fminf(t + ahead, tEnd) : fmaxf(t - ahead, tEnd);
+    const BrickStatistics& st = grid.bricks[grid.indexOf(b)];
+    if (!containsIso(st.min, st.max, float(iso)))
+    {
+      ++n.bricksSkipped;
+      hasSample = false;
+      advanceTo(exit);
+      return false;
+    }
+    tBrickEnd = exit;
+    dt = st.dt;
+    inBrick = true;
+    return true;
+  }
+};
+
+/// Sparse traversal (Algorithm 2) with brick skipping and bisection refinement.
+template <class V>
+PBVR_HOSTDEV TraversalResult sparseTraversal(const V& vol, const BrickGrid& grid, const Ray& ray, Interval span,
+  typename V::Real iso, int refineIterations, TraversalCounters& n)
+{
+  if (span.empty())
+    return {};
+  SparseWalk<V> walk;
+  walk.begin(span.t0, span.t1, 1.0f);
+  Bracket<typename V::Real> b;
+  while (walk.step(vol, grid, ray, iso, b, n))
+    if (containsIso(b.fa, b.fb, typename V::Real(0)))
+      return { refineBisection(vol, ray, b, iso, refineIterations, n), true };
+  return {};
+}
+
+/// Local traversal (4.4, the text rather than the printed Algorithm 3, PAPER.md note 3):
+/// two sparse walks start at the predicted t (clamped into the span), one toward the eye
+/// and one away, and advance in lockstep, one step each per round, until one brackets
+/// the surface or both have left the volume.
+/// Nearest-to-eye rule: the first round in which either walk brackets a crossing
+/// decides; if both do in that round, the walk toward the eye wins, because its crossing
+/// is nearer. A nearer surface further toward the eye than the crossing found is not
+/// seen (the configuration of Fig. 5); the periodic full traversal repairs it.
+template <class V>
+PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid, const Ray& ray, Interval span,
+  float tPredicted, typename V::Real iso, int refineIterations, TraversalCounters& n)
+{
+  using Real = typename V::Real;
+  if (span.empty())
+    return {};
+  const float tp = clampf(tPredicted, span.t0, span.t1);
+  SparseWalk<V> back, fwd;
+  back.begin(tp, span.t0, -1.0f);
+  fwd.begin(tp, span.t1, 1.0f);
+  bool shared = false;
+  while (!back.done || !fwd.done)
+  {
+    Bracket<Real> bb, bf;
+    const bool backStepped = back.step(vol, grid, ray, iso, bb, n);
+    if (!shared)
+    {
+      // Both walks start at tp: the forward walk reuses the backward walk's sample there.
+      shared = true;
+      if (backStepped && bb.tb == tp)
+      {
+        fwd.f = bb.fb;
+        fwd.hasSample = true;
+      }
+    }
+    if (backStepped && containsIso(bb.fa, bb.fb, Real(0)))
+      return { refineBisection(vol, ray, bb, iso, refineIterations, n), true };
+    if (fwd.step(vol, grid, ray, iso, bf, n) && containsIso(bf.fa, bf.fb, Real(0)))
+      return { refineBisection(vol, ray, bf, iso, refineIterations, n), true };
+  }
+  return {};
+}
+
+} // namespace pbvr

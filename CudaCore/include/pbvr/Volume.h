@@ -1,0 +1,198 @@
+// Volume access over native scalar types (paper Appendix A): clamp addressing, trilinear
+// sampling and central-difference gradients. Coordinates are *index space*: voxel
+// (i, j, k) sits at the point (i, j, k), so a volume of dims n spans [0, n-1] per axis and
+// cell (i, j, k) is the box [i, i+1] x [j, j+1] x [k, k+1].
+#pragma once
+
+#include "pbvr/Config.h"
+
+namespace pbvr
+{
+
+enum class ScalarType : uint8_t
+{
+  Int8,
+  UInt8,
+  Int16,
+  UInt16,
+  Int32,
+  UInt32,
+  Float32,
+  Float64
+};
+
+/// Size in bytes of one value of `type`.
+inline int scalarSize(ScalarType type)
+{
+  switch (type)
+  {
+    case ScalarType::Int8:
+    case ScalarType::UInt8: return 1;
+    case ScalarType::Int16:
+    case ScalarType::UInt16: return 2;
+    case ScalarType::Int32:
+    case ScalarType::UInt32:
+    case ScalarType::Float32: return 4;
+    case ScalarType::Float64: return 8;
+  }
+  return 0;
+}
+
+/// The arithmetic type used for values of T. Every type is read natively and widened in
+/// registers; double stays double because float would overflow or lose its range.
+template <class T>
+struct RealOf
+{
+  using type = float;
+};
+template <>
+struct RealOf<double>
+{
+  using type = double;
+};
+
+/// A type-erased description of caller-owned scalars (no copy is made). Strides are in
+/// elements and may describe one component of a multi-component array.
+struct VolumeDesc
+{
+  ScalarType type = ScalarType::Float32;
+  const void* data = nullptr;
+  glm::ivec3 dims{ 0 };
+  glm::vec3 spacing{ 1.0f };
+  glm::i64vec3 strides{ 0 }; ///< zero means packed: {1, nx, nx*ny}
+
+  glm::i64vec3 effectiveStrides() const
+  {
+    if (strides.x != 0 || strides.y != 0 || strides.z != 0)
+      return strides;
+    return { 1, int64_t(dims.x), int64_t(dims.x) * int64_t(dims.y) };
+  }
+  int64_t voxelCount() const { return int64_t(dims.x) * int64_t(dims.y) * int64_t(dims.z); }
+};
+
+/// Trilinear interpolation of the 8 corner values of a cell (corner index ix + 2 iy + 4 iz)
+/// at local coordinates f in [0,1]^3. The one copy of the interpolation formula.
+template <class Real>
+PBVR_HOSTDEV inline Real trilinear(const Real c[8], glm::vec3 f)
+{
+  const Real fx = f.x, fy = f.y, fz = f.z;
+  const Real x00 = c[0] + (c[1] - c[0]) * fx;
+  const Real x10 = c[2] + (c[3] - c[2]) * fx;
+  const Real x01 = c[4] + (c[5] - c[4]) * fx;
+  const Real x11 = c[6] + (c[7] - c[6]) * fx;
+  const Real y0 = x00 + (x10 - x00) * fy;
+  const Real y1 = x01 + (x11 - x01) * fy;
+  return y0 + (y1 - y0) * fz;
+}
+
+/// A typed view over native scalars with clamp addressing (the edge voxel repeats, as
+/// CUDA's cudaAddressModeClamp does in the paper).
+template <class T>
+struct VolumeView
+{
+  using Scalar = T;
+  using Real = typename RealOf<T>::type;
+
+  const T* data = nullptr;
+  glm::ivec3 dims{ 0 };
+  glm::i64vec3 strides{ 0 };
+  glm::vec3 spacing{ 1.0f };
+
+  VolumeView() = default;
+  explicit VolumeView(const VolumeDesc& d)
+    : data(static_cast<const T*>(d.data))
+    , dims(d.dims)
+    , strides(d.effectiveStrides())
+    , spacing(d.spacing)
+  {
+  }
+
+  /// Number of cells per axis; an axis of one voxel has one degenerate cell.
+  PBVR_HOSTDEV glm::ivec3 cellCount() const { return glm::max(dims - 1, glm::ivec3(1)); }
+
+  /// Value at voxel (i, j, k), which must be inside the volume. 64-bit offsets: volumes
+  /// may exceed 2^31 voxels.
+  PBVR_HOSTDEV Real at(int i, int j, int k) const
+  {
+    return Real(data[int64_t(i) * strides.x + int64_t(j) * strides.y + int64_t(k) * strides.z]);
+  }
+
+  /// The 8 corner values of cell c (clamped at the faces of the volume).
+  PBVR_HOSTDEV void cellCorners(glm::ivec3 c, Real v[8]) const
+  {
+    const int i1 = glm::min(c.x + 1, dims.x - 1);
+    const int j1 = glm::min(c.y + 1, dims.y - 1);
+    const int k1 = glm::min(c.z + 1, dims.z - 1);
+    v[0] = at(c.x, c.y, c.z);
+    v[1] = at(i1, c.y, c.z);
+    v[2] = at(c.x, j1, c.z);
+    v[3] = at(i1, j1, c.z);
+    v[4] = at(c.x, c.y, k1);
+    v[5] = at(i1, c.y, k1);
+    v[6] = at(c.x, j1, k1);
+    v[7] = at(i1, j1, k1);
+  }
+
+  /// The cell that contains index-space point p, clamped into the volume.
+  PBVR_HOSTDEV glm::ivec3 cellOf(glm::vec3 p) const
+  {
+    const glm::ivec3 n = cellCount();
+    return { clampi(int(floorf(clampf(p.x, 0.0f, float(n.x)))), 0, n.x - 1),
+      clampi(int(floorf(clampf(p.y, 0.0f, float(n.y)))), 0, n.y - 1),
+      clampi(int(floorf(clampf(p.z, 0.0f, float(n.z)))), 0, n.z - 1) };
+  }
+
+  /// Trilinear sample at index-space point p with clamp addressing.
+  PBVR_HOSTDEV Real sample(glm::vec3 p) const
+  {
+    const glm::vec3 q = { clampf(p.x, 0.0f, float(dims.x - 1)), clampf(p.y, 0.0f, float(dims.y - 1)),
+      clampf(p.z, 0.0f, float(dims.z - 1)) };
+    const glm::ivec3 c = cellOf(q);
+    Real v[8];
+    cellCorners(c, v);
+    return trilinear(v, glm::min(q - glm::vec3(c), glm::vec3(1.0f)));
+  }
+
+  /// Gradient in physical units (per unit of spacing) at index-space point p, by central
+  /// differences of O(h^2) (6 samples) or O(h^4) (12 samples), h = one voxel (Appendix A.2).
+  PBVR_HOSTDEV glm::vec<3, Real> gradient(glm::vec3 p, int order) const
+  {
+    glm::vec<3, Real> g;
+    for (int a = 0; a < 3; ++a)
+    {
+      glm::vec3 e(0.0f);
+      e[a] = 1.0f;
+      Real d;
+      if (order == 4)
+        d = (-sample(p + 2.0f * e) + Real(8) * sample(p + e) - Real(8) * sample(p - e) + sample(p - 2.0f * e)) /
+          Real(12);
+      else
+        d = (sample(p + e) - sample(p - e)) / Real(2);
+      g[a] = d / Real(spacing[a]);
+    }
+    return g;
+  }
+
+  /// Field samples a gradient of this order costs.
+  PBVR_HOSTDEV static int gradientSamples(int order) { return order == 4 ? 12 : 6; }
+};
+
+/// Calls f(VolumeView<T>) with the view of the native type of `desc`.
+template <class F>
+decltype(auto) visitVolume(const VolumeDesc& desc, F&& f)
+{
+  switch (desc.type)
+  {
+    case ScalarType::Int8: return f(VolumeView<int8_t>(desc));
+    case ScalarType::UInt8: return f(VolumeView<uint8_t>(desc));
+    case ScalarType::Int16: return f(VolumeView<int16_t>(desc));
+    case ScalarType::UInt16: return f(VolumeView<uint16_t>(desc));
+    case ScalarType::Int32: return f(VolumeView<int32_t>(desc));
+    case ScalarType::UInt32: return f(VolumeView<uint32_t>(desc));
+    case ScalarType::Float32: return f(VolumeView<float>(desc));
+    case ScalarType::Float64: break;
+  }
+  return f(VolumeView<double>(desc));
+}
+
+} // namespace pbvr

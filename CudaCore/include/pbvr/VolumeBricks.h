@@ -1,0 +1,47 @@
+// Host side of variance bricking (paper 4.5): builds the per-brick statistics in one
+// pass over the data and assigns each brick its step. Rebuilt only when the data or the
+// brick size changes; a kappa change only reassigns steps.
+#pragma once
+
+#include "pbvr/Bricks.h"
+#include "pbvr/Status.h"
+#include "pbvr/Volume.h"
+
+#include <vector>
+
+namespace pbvr
+{
+
+class VolumeBricks
+{
+public:
+  /// Brings the bricks up to date for this volume (identified by dataVersion) and these
+  /// settings. Returns true in `rebuilt` when the statistics were recomputed.
+  Status update(const VolumeDesc& volume, uint64_t dataVersion, int brickSize, float kappaMin, float kappaMax,
+    bool* rebuilt = nullptr);
+
+  /// Statistics of every brick from scratch (parallel over bricks).
+  Status build(const VolumeDesc& volume, int brickSize);
+  /// dt of every brick from its variance and the kappa range (Eq. 2, PAPER.md note 1).
+  void assignSteps(float kappaMin, float kappaMax);
+
+  BrickGrid grid() const;
+  const std::vector<BrickStatistics>& statistics() const { return stats_; }
+  float varianceMin() const { return vMin_; }
+  float varianceMax() const { return vMax_; }
+  int brickSize() const { return size_; }
+  size_t bytes() const { return stats_.size() * sizeof(BrickStatistics); }
+  void clear();
+
+private:
+  std::vector<BrickStatistics> stats_;
+  glm::ivec3 count_{ 0 }, cells_{ 0 };
+  int size_ = 0;
+  float vMin_ = 0.0f, vMax_ = 0.0f, kappaMin_ = -1.0f, kappaMax_ = -1.0f;
+  uint64_t version_ = 0;
+  const void* data_ = nullptr;
+  ScalarType type_ = ScalarType::Float32;
+  bool valid_ = false;
+};
+
+} // namespace pbvr

@@ -1,0 +1,212 @@
+#include "pbvr/Renderer.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/combinable.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <new>
+
+namespace pbvr
+{
+
+namespace
+{
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0)
+{
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+bool finiteMatrix(const glm::mat4& m)
+{
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(m[c][r]))
+        return false;
+  return true;
+}
+
+// A failed frame still leaves a valid, blank image of the requested size.
+void blankView(const FrameRequest& r, View& view)
+{
+  const bool sizeOk = r.width >= 1 && r.height >= 1 && r.width <= 65536 && r.height <= 65536;
+  const size_t n = sizeOk ? size_t(r.width) * size_t(r.height) : 0;
+  try
+  {
+    view.rgba.assign(4 * n, 0);
+    view.depth.assign(n, 1.0f);
+    view.traversal.assign(n, uint8_t(TraversalKind::None));
+  }
+  catch (const std::bad_alloc&)
+  {
+    view.rgba.clear();
+    view.depth.clear();
+    view.traversal.clear();
+  }
+  view.prediction.invalidate(InvalidationReason::Requested);
+}
+
+} // namespace
+
+Status validate(const FrameRequest& r)
+{
+  const VolumeDesc& v = r.volume;
+  if (!v.data || v.dims.x < 1 || v.dims.y < 1 || v.dims.z < 1)
+    return Status::InvalidVolume;
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(v.spacing[a]) || v.spacing[a] == 0.0f)
+      return Status::InvalidVolume;
+  if (r.width < 1 || r.height < 1 || r.width > 65536 || r.height > 65536)
+    return Status::InvalidViewport;
+  const TraversalSettings& s = r.settings;
+  if (s.fullRefreshInterval < 1 || !(s.kappaMin > 0.0f) || !(s.kappaMax >= s.kappaMin) ||
+    !std::isfinite(s.kappaMax) || s.brickSize < 1 || s.refinementIterations < 0 || s.refinementIterations > 30 ||
+    (s.normalOrder != 2 && s.normalOrder != 4) || r.shading.lightCount < 0 || r.shading.lightCount > kMaxLights ||
+    !std::isfinite(r.isovalue))
+    return Status::InvalidSettings;
+  return Status::Ok;
+}
+
+Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, FrameParams& params,
+  FrameStatistics& stats)
+{
+  Status st = validate(r);
+  if (st != Status::Ok)
+    return st;
+  const Camera camera = makeCamera(r.indexToWorld, r.worldToClip, r.eyeWorld, r.parallel, r.volume.spacing);
+  if (!finiteMatrix(camera.clipToIndex) || !finiteMatrix(camera.indexToClip) || !std::isfinite(camera.eye.x) ||
+    !std::isfinite(camera.eye.y) || !std::isfinite(camera.eye.z))
+    return Status::InvalidCamera;
+
+  const auto tb = Clock::now();
+  st = bricks.update(r.volume, r.dataVersion, r.settings.brickSize, r.settings.kappaMin, r.settings.kappaMax,
+    &stats.bricksRebuilt);
+  if (st != Status::Ok)
+    return st;
+  stats.brickBuildMs = stats.bricksRebuilt ? msSince(tb) : 0.0;
+
+  PredictionKey key;
+  key.isovalue = r.isovalue;
+  key.dataVersion = r.dataVersion;
+  key.indexToWorld = r.indexToWorld;
+  key.width = r.width;
+  key.height = r.height;
+  key.settings = r.settings;
+  const size_t n = size_t(r.width) * size_t(r.height);
+  FramePlan plan;
+  try
+  {
+    plan = view.prediction.beginFrame(key, camera, r.still);
+    view.rgba.resize(4 * n);
+    view.depth.resize(n);
+    view.traversal.resize(n);
+  }
+  catch (const std::bad_alloc&)
+  {
+    return Status::OutOfMemory;
+  }
+
+  params.width = r.width;
+  params.height = r.height;
+  params.camera = camera;
+  params.isovalue = r.isovalue;
+  params.settings = r.settings;
+  params.shading = r.shading;
+  params.fullFrame = plan.fullFrame;
+  params.opaqueDepth = r.opaqueDepth;
+
+  stats.kind = plan.kind;
+  stats.invalidation = plan.invalidation;
+  stats.frameIndex = view.prediction.frameIndex();
+  stats.bufferBytes = view.prediction.bytes() + view.rgba.size() + view.depth.size() * sizeof(float) +
+    view.traversal.size() + bricks.bytes();
+  return Status::Ok;
+}
+
+Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& view, FrameStatistics& stats)
+{
+  const auto t0 = Clock::now();
+  stats = FrameStatistics{};
+  FrameParams params;
+  const Status st = prepareFrame(r, bricks, view, params, stats);
+  if (st != Status::Ok)
+  {
+    blankView(r, view);
+    stats.timeMs = msSince(t0);
+    return st;
+  }
+
+  FrameBuffers out;
+  out.predictionIn = view.prediction.read();
+  out.predictionOut = view.prediction.write();
+  out.rgba = view.rgba.data();
+  out.depth = view.depth.data();
+  out.traversal = view.traversal.data();
+  const BrickGrid grid = bricks.grid();
+
+  struct Totals
+  {
+    uint64_t pixels[int(TraversalKind::Count)] = {};
+    uint64_t hits = 0, samples = 0, cells = 0, bricksSkipped = 0;
+  };
+  tbb::combinable<Totals> totals;
+  const int tile = std::max(1, tileSize);
+  const int tilesX = (r.width + tile - 1) / tile, tilesY = (r.height + tile - 1) / tile;
+
+  visitVolume(r.volume, [&](auto vol) {
+    auto body = [&](const tbb::blocked_range<int>& range) {
+      Totals local;
+      for (int t = range.begin(); t != range.end(); ++t)
+      {
+        const int x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
+        const int x1 = std::min(x0 + tile, r.width), y1 = std::min(y0 + tile, r.height);
+        for (int y = y0; y < y1; ++y)
+          for (int x = x0; x < x1; ++x)
+          {
+            const PixelResult px = renderPixel(vol, grid, params, out, x, y);
+            ++local.pixels[int(px.kind)];
+            local.hits += px.hit;
+            local.samples += px.counters.samples;
+            local.cells += px.counters.cells;
+            local.bricksSkipped += px.counters.bricksSkipped;
+          }
+      }
+      Totals& acc = totals.local();
+      for (int k = 0; k < int(TraversalKind::Count); ++k)
+        acc.pixels[k] += local.pixels[k];
+      acc.hits += local.hits;
+      acc.samples += local.samples;
+      acc.cells += local.cells;
+      acc.bricksSkipped += local.bricksSkipped;
+    };
+    const tbb::blocked_range<int> all(0, tilesX * tilesY);
+    if (threads_ > 0)
+    {
+      tbb::task_arena arena(threads_);
+      arena.execute([&] { tbb::parallel_for(all, body); });
+    }
+    else
+      tbb::parallel_for(all, body);
+  });
+
+  // Integer sums: the same totals whatever the order the tiles finished in.
+  totals.combine_each([&](const Totals& t) {
+    for (int k = 0; k < int(TraversalKind::Count); ++k)
+      stats.pixels[k] += t.pixels[k];
+    stats.hits += t.hits;
+    stats.samples += t.samples;
+    stats.cells += t.cells;
+    stats.bricksSkipped += t.bricksSkipped;
+  });
+  view.prediction.endFrame();
+  stats.timeMs = msSince(t0);
+  return Status::Ok;
+}
+
+} // namespace pbvr

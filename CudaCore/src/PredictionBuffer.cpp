@@ -1,0 +1,130 @@
+#include "pbvr/PredictionBuffer.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pbvr
+{
+
+const char* toString(InvalidationReason r)
+{
+  switch (r)
+  {
+    case InvalidationReason::None: return "none";
+    case InvalidationReason::FirstFrame: return "first frame";
+    case InvalidationReason::Isovalue: return "isovalue changed";
+    case InvalidationReason::Data: return "data changed";
+    case InvalidationReason::VolumeMatrix: return "volume matrix changed";
+    case InvalidationReason::Viewport: return "viewport size changed";
+    case InvalidationReason::Settings: return "traversal settings changed";
+    case InvalidationReason::CameraJump: return "camera turned too far";
+    case InvalidationReason::Requested: return "invalidation requested";
+  }
+  return "unknown";
+}
+
+const char* toString(FrameKind k)
+{
+  switch (k)
+  {
+    case FrameKind::Predicted: return "predicted";
+    case FrameKind::FullPeriodic: return "full (periodic refresh)";
+    case FrameKind::FullStill: return "full (still camera)";
+    case FrameKind::FullInvalidated: return "full (no prediction)";
+    case FrameKind::FullDisabled: return "full (prediction off)";
+  }
+  return "unknown";
+}
+
+namespace
+{
+
+bool sameSettings(const TraversalSettings& a, const TraversalSettings& b)
+{
+  return a.predictionEnabled == b.predictionEnabled && a.fullRefreshInterval == b.fullRefreshInterval &&
+    a.kappaMin == b.kappaMin && a.kappaMax == b.kappaMax && a.brickSize == b.brickSize &&
+    a.refinementIterations == b.refinementIterations && a.normalOrder == b.normalOrder &&
+    a.intersectionMode == b.intersectionMode;
+}
+
+glm::vec3 centreViewDirection(const Camera& c)
+{
+  return glm::normalize(unproject(c.clipToIndex, 0.0f, 0.0f, 1.0f) - unproject(c.clipToIndex, 0.0f, 0.0f, -1.0f));
+}
+
+} // namespace
+
+void PredictionBuffer::invalidate(InvalidationReason reason)
+{
+  std::fill(halves_[current_].begin(), halves_[current_].end(), kNoInfo);
+  pending_ = reason;
+}
+
+FramePlan PredictionBuffer::beginFrame(const PredictionKey& key, const Camera& camera, bool still)
+{
+  InvalidationReason reason = pending_;
+  if (reason == InvalidationReason::None && hasKey_)
+  {
+    if (key.width != key_.width || key.height != key_.height)
+      reason = InvalidationReason::Viewport;
+    else if (key.isovalue != key_.isovalue)
+      reason = InvalidationReason::Isovalue;
+    else if (key.dataVersion != key_.dataVersion)
+      reason = InvalidationReason::Data;
+    else if (key.indexToWorld != key_.indexToWorld)
+      reason = InvalidationReason::VolumeMatrix;
+    else if (!sameSettings(key.settings, key_.settings))
+      reason = InvalidationReason::Settings;
+  }
+  const glm::vec3 dir = centreViewDirection(camera);
+  if (reason == InvalidationReason::None && hasCamera_)
+  {
+    const float c = clampf(glm::dot(dir, lastViewDir_), -1.0f, 1.0f);
+    if (std::acos(c) * 57.29577951f > maxPredictionAngleDeg)
+      reason = InvalidationReason::CameraJump;
+  }
+  const size_t pixels = size_t(key.width) * size_t(key.height);
+  if (halves_[0].size() != pixels)
+  {
+    halves_[0].assign(pixels, kNoInfo);
+    halves_[1].assign(pixels, kNoInfo);
+    current_ = 0;
+  }
+  width_ = key.width;
+  height_ = key.height;
+  if (reason != InvalidationReason::None)
+    std::fill(halves_[current_].begin(), halves_[current_].end(), kNoInfo);
+
+  const bool sameCamera = hasCamera_ && camera.indexToClip == lastIndexToClip_;
+  FramePlan plan;
+  plan.invalidation = reason;
+  if (reason != InvalidationReason::None)
+    plan.kind = FrameKind::FullInvalidated;
+  else if (!key.settings.predictionEnabled)
+    plan.kind = FrameKind::FullDisabled;
+  else if (still || sameCamera)
+    plan.kind = FrameKind::FullStill;
+  else if (framesSinceFull_ >= key.settings.fullRefreshInterval - 1)
+    plan.kind = FrameKind::FullPeriodic;
+  else
+    plan.kind = FrameKind::Predicted;
+  plan.fullFrame = plan.kind != FrameKind::Predicted;
+
+  key_ = key;
+  hasKey_ = true;
+  lastIndexToClip_ = camera.indexToClip;
+  lastViewDir_ = dir;
+  hasCamera_ = true;
+  lastFull_ = plan.fullFrame;
+  pending_ = InvalidationReason::None;
+  return plan;
+}
+
+void PredictionBuffer::endFrame()
+{
+  current_ = 1 - current_;
+  framesSinceFull_ = lastFull_ ? 0 : framesSinceFull_ + 1;
+  ++frames_;
+}
+
+} // namespace pbvr

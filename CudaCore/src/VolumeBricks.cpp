@@ -1,0 +1,165 @@
+#include "pbvr/VolumeBricks.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <limits>
+#include <new>
+
+namespace pbvr
+{
+
+namespace
+{
+
+// Outward rounding to float keeps the brick range conservative for every source type
+// (int32 and double values need not be representable as float).
+float roundDown(double v)
+{
+  float f = float(v);
+  if (double(f) > v)
+    f = std::nextafter(f, -std::numeric_limits<float>::infinity());
+  return f;
+}
+
+float roundUp(double v)
+{
+  float f = float(v);
+  if (double(f) < v)
+    f = std::nextafter(f, std::numeric_limits<float>::infinity());
+  return f;
+}
+
+template <class V>
+BrickStatistics brickOf(const V& vol, glm::ivec3 b, int size)
+{
+  const glm::ivec3 lo = b * size;
+  const glm::ivec3 hi = glm::min((b + 1) * size, vol.dims - 1);
+  double mn = std::numeric_limits<double>::infinity(), mx = -mn;
+  // Shifted sums (shift = first finite value) keep the variance accurate for data with
+  // a large offset, such as values near 1e7 that vary by a few units.
+  double shift = 0.0, sum = 0.0, sumSq = 0.0;
+  int64_t n = 0;
+  for (int k = lo.z; k <= hi.z; ++k)
+    for (int j = lo.y; j <= hi.y; ++j)
+      for (int i = lo.x; i <= hi.x; ++i)
+      {
+        const double v = double(vol.at(i, j, k));
+        if (!std::isfinite(v)) // NaN and +-Inf voxels never count as holding the isovalue
+          continue;
+        if (n == 0)
+          shift = v;
+        mn = v < mn ? v : mn;
+        mx = v > mx ? v : mx;
+        const double d = v - shift;
+        sum += d;
+        sumSq += d * d;
+        ++n;
+      }
+  BrickStatistics s;
+  if (n == 0)
+  {
+    // No finite voxel: an empty range that contains no isovalue.
+    s.min = std::numeric_limits<float>::infinity();
+    s.max = -s.min;
+    s.variance = 0.0f;
+    return s;
+  }
+  s.min = roundDown(mn);
+  s.max = roundUp(mx);
+  const double mean = sum / double(n);
+  s.variance = float(std::fmax(0.0, sumSq / double(n) - mean * mean));
+  return s;
+}
+
+} // namespace
+
+void VolumeBricks::clear()
+{
+  stats_.clear();
+  valid_ = false;
+}
+
+Status VolumeBricks::build(const VolumeDesc& volume, int brickSize)
+{
+  valid_ = false;
+  if (!volume.data || volume.dims.x < 1 || volume.dims.y < 1 || volume.dims.z < 1)
+    return Status::InvalidVolume;
+  if (brickSize < 1)
+    return Status::InvalidSettings;
+  size_ = brickSize;
+  cells_ = glm::max(volume.dims - 1, glm::ivec3(1));
+  count_ = (cells_ + brickSize - 1) / brickSize;
+  const int64_t total = int64_t(count_.x) * count_.y * count_.z;
+  try
+  {
+    stats_.assign(size_t(total), BrickStatistics{});
+  }
+  catch (const std::bad_alloc&)
+  {
+    stats_.clear();
+    return Status::OutOfMemory;
+  }
+  visitVolume(volume, [&](auto vol) {
+    tbb::parallel_for(tbb::blocked_range<int64_t>(0, total), [&](const tbb::blocked_range<int64_t>& r) {
+      for (int64_t b = r.begin(); b != r.end(); ++b)
+      {
+        const glm::ivec3 c(int(b % count_.x), int((b / count_.x) % count_.y), int(b / (int64_t(count_.x) * count_.y)));
+        stats_[size_t(b)] = brickOf(vol, c, brickSize);
+      }
+    });
+  });
+  vMin_ = std::numeric_limits<float>::infinity();
+  vMax_ = -vMin_;
+  for (const BrickStatistics& s : stats_)
+  {
+    vMin_ = std::fmin(vMin_, s.variance);
+    vMax_ = std::fmax(vMax_, s.variance);
+  }
+  kappaMin_ = kappaMax_ = -1.0f;
+  valid_ = true;
+  return Status::Ok;
+}
+
+void VolumeBricks::assignSteps(float kappaMin, float kappaMax)
+{
+  for (BrickStatistics& s : stats_)
+    s.dt = stepFromKappa(kappaFromVariance(s.variance, vMin_, vMax_, kappaMin, kappaMax));
+  kappaMin_ = kappaMin;
+  kappaMax_ = kappaMax;
+}
+
+Status VolumeBricks::update(const VolumeDesc& volume, uint64_t dataVersion, int brickSize, float kappaMin,
+  float kappaMax, bool* rebuilt)
+{
+  const glm::ivec3 cells = glm::max(volume.dims - 1, glm::ivec3(1));
+  const bool stale = !valid_ || volume.data != data_ || volume.type != type_ || dataVersion != version_ || brickSize != size_ ||
+    cells != cells_;
+  if (rebuilt)
+    *rebuilt = stale;
+  if (stale)
+  {
+    const Status st = build(volume, brickSize);
+    if (st != Status::Ok)
+      return st;
+    data_ = volume.data;
+    type_ = volume.type;
+    version_ = dataVersion;
+  }
+  if (kappaMin != kappaMin_ || kappaMax != kappaMax_)
+    assignSteps(kappaMin, kappaMax);
+  return Status::Ok;
+}
+
+BrickGrid VolumeBricks::grid() const
+{
+  BrickGrid g;
+  g.bricks = stats_.data();
+  g.count = count_;
+  g.size = size_;
+  g.cells = cells_;
+  return g;
+}
+
+} // namespace pbvr

@@ -1,0 +1,126 @@
+// Shared helpers of the core tests: analytic fields sampled on grids, volume
+// descriptions, and cameras built the way the mapper builds them (world -> clip from a
+// look-at and a projection, index -> world from origin and spacing).
+#pragma once
+
+#include "pbvr/Renderer.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <cmath>
+#include <functional>
+#include <vector>
+
+namespace pbvr::test
+{
+
+/// Samples f at every voxel (index-space point (i, j, k)) into a packed vector of T.
+template <class T, class F>
+std::vector<T> sampleGrid(glm::ivec3 dims, F&& f)
+{
+  std::vector<T> v(size_t(dims.x) * dims.y * dims.z);
+  size_t n = 0;
+  for (int k = 0; k < dims.z; ++k)
+    for (int j = 0; j < dims.y; ++j)
+      for (int i = 0; i < dims.x; ++i)
+        v[n++] = T(f(glm::dvec3(i, j, k)));
+  return v;
+}
+
+template <class T>
+constexpr ScalarType scalarTypeOf();
+template <> constexpr ScalarType scalarTypeOf<int8_t>() { return ScalarType::Int8; }
+template <> constexpr ScalarType scalarTypeOf<uint8_t>() { return ScalarType::UInt8; }
+template <> constexpr ScalarType scalarTypeOf<int16_t>() { return ScalarType::Int16; }
+template <> constexpr ScalarType scalarTypeOf<uint16_t>() { return ScalarType::UInt16; }
+template <> constexpr ScalarType scalarTypeOf<int32_t>() { return ScalarType::Int32; }
+template <> constexpr ScalarType scalarTypeOf<uint32_t>() { return ScalarType::UInt32; }
+template <> constexpr ScalarType scalarTypeOf<float>() { return ScalarType::Float32; }
+template <> constexpr ScalarType scalarTypeOf<double>() { return ScalarType::Float64; }
+
+template <class T>
+VolumeDesc describe(const std::vector<T>& data, glm::ivec3 dims, glm::vec3 spacing = glm::vec3(1.0f))
+{
+  VolumeDesc d;
+  d.type = scalarTypeOf<T>();
+  d.data = data.data();
+  d.dims = dims;
+  d.spacing = spacing;
+  return d;
+}
+
+/// Distance from a centre: the sphere of radius R is the isosurface f = R.
+struct SphereField
+{
+  glm::dvec3 centre;
+  double operator()(glm::dvec3 p) const { return glm::length(p - centre); }
+};
+
+/// Torus around the z axis through `centre`: iso R_minor about a ring of radius R_major.
+struct TorusField
+{
+  glm::dvec3 centre;
+  double major;
+  double operator()(glm::dvec3 p) const
+  {
+    const glm::dvec3 q = p - centre;
+    const double ring = std::sqrt(q.x * q.x + q.y * q.y) - major;
+    return std::sqrt(ring * ring + q.z * q.z);
+  }
+};
+
+/// A linear ramp g . p + c: its trilinear interpolant is exact, so is every hit.
+struct RampField
+{
+  glm::dvec3 g;
+  double c;
+  double operator()(glm::dvec3 p) const { return glm::dot(g, p) + c; }
+};
+
+/// First t >= 0 where the ray meets the sphere |p - c| = R, or -1.
+inline double raySphere(const Ray& r, glm::dvec3 c, double R)
+{
+  const glm::dvec3 o = glm::dvec3(r.origin) - c, d = glm::dvec3(r.dir);
+  const double b = glm::dot(o, d), cc = glm::dot(o, o) - R * R, disc = b * b - cc;
+  if (disc < 0.0)
+    return -1.0;
+  const double s = std::sqrt(disc);
+  const double t0 = -b - s, t1 = -b + s;
+  return t0 >= 0.0 ? t0 : (t1 >= 0.0 ? t1 : -1.0);
+}
+
+/// A frame request looking at `target` (world) from `eye`, perspective or parallel,
+/// with index -> world = translate(origin) * scale(spacing).
+inline FrameRequest lookAtRequest(const VolumeDesc& vol, glm::dvec3 eye, glm::dvec3 target, int width, int height,
+  double iso, bool parallel = false, glm::dvec3 origin = glm::dvec3(0.0))
+{
+  FrameRequest r;
+  r.volume = vol;
+  r.indexToWorld = glm::scale(glm::translate(glm::dmat4(1.0), origin), glm::dvec3(vol.spacing));
+  const glm::dvec3 forward = glm::normalize(target - eye);
+  const glm::dvec3 up = std::abs(forward.y) > 0.99 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
+  const glm::dmat4 view = glm::lookAt(eye, target, up);
+  const double dist = glm::length(eye - target);
+  const double aspect = double(width) / double(height);
+  const glm::dmat4 proj = parallel
+    ? glm::ortho(-0.5 * dist * aspect, 0.5 * dist * aspect, -0.5 * dist, 0.5 * dist, 0.1 * dist, 3.0 * dist)
+    : glm::perspective(glm::radians(30.0), aspect, 0.1 * dist, 3.0 * dist);
+  r.worldToClip = proj * view;
+  r.eyeWorld = eye;
+  r.parallel = parallel;
+  r.width = width;
+  r.height = height;
+  r.isovalue = iso;
+  r.shading.lightCount = 1;
+  r.shading.lights[0].direction = glm::vec3(glm::normalize(eye - target)); // a headlight
+  return r;
+}
+
+/// Eye position on a circle of radius `dist` around `target` in the x-z plane.
+inline glm::dvec3 orbitEye(glm::dvec3 target, double dist, double degrees)
+{
+  const double a = glm::radians(degrees);
+  return target + dist * glm::dvec3(std::sin(a), 0.15, std::cos(a));
+}
+
+} // namespace pbvr::test
