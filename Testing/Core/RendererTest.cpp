@@ -1,1 +1,268 @@
-// placeholder: filled in by its owner
+// The CPU backend end to end: window depth, opaque geometry, projections, determinism,
+// prediction accuracy on a smooth surface, statistics and bad input.
+#include "TestFields.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+using namespace pbvr;
+
+namespace
+{
+
+struct SphereScene
+{
+  glm::ivec3 dims{ 64 };
+  glm::dvec3 centre{ 31.5 };
+  double radius = 20.0;
+  std::vector<float> data = test::sampleGrid<float>(dims, test::SphereField{ centre });
+  VolumeDesc vol = test::describe(data, dims);
+
+  FrameRequest request(double degrees, int size = 96, bool parallel = false) const
+  {
+    return test::lookAtRequest(vol, test::orbitEye(centre, 150.0, degrees), centre, size, size, radius, parallel);
+  }
+};
+
+struct Frame
+{
+  std::vector<uint8_t> rgba;
+  std::vector<float> depth, prediction;
+  FrameStatistics stats;
+};
+
+// Renders an orbit of `frames` frames of `step` degrees and returns each frame.
+std::vector<Frame> orbit(const SphereScene& s, int threads, int frames, double step)
+{
+  CpuRenderer cpu(threads);
+  VolumeBricks bricks;
+  View view;
+  std::vector<Frame> out;
+  for (int f = 0; f < frames; ++f)
+  {
+    Frame fr;
+    EXPECT_EQ(cpu.render(s.request(f * step), bricks, view, fr.stats), Status::Ok);
+    fr.rgba = view.rgba;
+    fr.depth = view.depth;
+    fr.prediction.assign(view.prediction.read(), view.prediction.read() + view.depth.size());
+    out.push_back(std::move(fr));
+  }
+  return out;
+}
+
+} // namespace
+
+TEST(Renderer, HitsAndWindowDepthMatchTheAnalyticSphere)
+{
+  for (bool parallel : { false, true })
+  {
+    const SphereScene s;
+    const FrameRequest r = s.request(30.0, 64, parallel);
+    CpuRenderer cpu;
+    VolumeBricks bricks;
+    View view;
+    FrameStatistics st;
+    ASSERT_EQ(cpu.render(r, bricks, view, st), Status::Ok);
+    FrameParams p;
+    p.width = p.height = 64;
+    p.camera = makeCamera(r.indexToWorld, r.worldToClip, r.eyeWorld, r.parallel, r.volume.spacing);
+    int compared = 0, disagree = 0;
+    double maxErr = 0.0, maxErrAll = 0.0, maxWindow = 0.0;
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 64; ++x)
+      {
+        const int i = y * 64 + x;
+        const Ray ray = makePixelRay(p, s.dims, x, y).ray;
+        const double tTrue = test::raySphere(ray, s.centre, s.radius);
+        const bool hit = view.rgba[4 * i + 3] == 255;
+        if ((tTrue >= 0.0) != hit)
+        {
+          ++disagree; // only a silhouette pixel may differ, by the interpolant's error
+          continue;
+        }
+        if (!hit)
+          continue;
+        ++compared;
+        // Depth along the ray, in voxels, against the closed form. Grazing rays
+        // (|cos| < 0.5 against the normal) amplify the interpolant's error by 1/cos.
+        const double t = view.prediction.read()[i];
+        const glm::dvec3 hitPoint = glm::dvec3(ray.origin) + tTrue * glm::dvec3(ray.dir);
+        const double cosine = std::abs(glm::dot(glm::normalize(hitPoint - s.centre), glm::dvec3(ray.dir)));
+        maxErrAll = std::max(maxErrAll, std::abs(t - tTrue));
+        if (cosine > 0.5)
+          maxErr = std::max(maxErr, std::abs(t - tTrue));
+        // The window depth is the projection of the hit point (not a linear map of t).
+        const glm::dvec4 clip = r.worldToClip * glm::dvec4(glm::dvec3(ray.origin) + t * glm::dvec3(ray.dir), 1.0);
+        maxWindow = std::max(maxWindow, std::abs(0.5 * clip.z / clip.w + 0.5 - double(view.depth[i])));
+      }
+    std::printf("%s: %d hit pixels, %d silhouette disagreements, depth error max %.4f voxel (%.4f with grazing), "
+                "window depth vs projected hit %.2e\n",
+      parallel ? "parallel" : "perspective", compared, disagree, maxErr, maxErrAll, maxWindow);
+    EXPECT_GT(compared, 500);
+    EXPECT_LE(disagree, 8);
+    EXPECT_LT(maxErr, 0.05);
+    EXPECT_LT(maxWindow, 1e-6);
+  }
+}
+
+TEST(Renderer, OpaqueGeometryInFrontStopsTheRays)
+{
+  const SphereScene s;
+  FrameRequest r = s.request(0.0, 64);
+  // An opaque wall in front of the sphere over the left half of the image.
+  std::vector<float> wall(64 * 64, 1.0f);
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 32; ++x)
+      wall[y * 64 + x] = 0.5f; // window depth 0.5 is close to the near plane in front of the sphere
+  r.opaqueDepth = wall.data();
+  CpuRenderer cpu;
+  VolumeBricks bricks;
+  View view;
+  FrameStatistics st;
+  ASSERT_EQ(cpu.render(r, bricks, view, st), Status::Ok);
+  int leftHits = 0, rightHits = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x)
+      (x < 32 ? leftHits : rightHits) += view.rgba[4 * (y * 64 + x) + 3] == 255;
+  EXPECT_EQ(leftHits, 0);
+  EXPECT_GT(rightHits, 300);
+}
+
+TEST(Renderer, OutputIsBitwiseIdenticalBetweenRunsAndThreadCounts)
+{
+  const SphereScene s;
+  const auto a = orbit(s, 1, 6, 1.0), b = orbit(s, 2, 6, 1.0), c = orbit(s, 2, 6, 1.0);
+  for (size_t f = 0; f < a.size(); ++f)
+    for (const auto* other : { &b[f], &c[f] })
+    {
+      EXPECT_EQ(a[f].rgba, other->rgba) << "frame " << f;
+      EXPECT_EQ(0, std::memcmp(a[f].depth.data(), other->depth.data(), a[f].depth.size() * sizeof(float)));
+      EXPECT_EQ(0, std::memcmp(a[f].prediction.data(), other->prediction.data(),
+                     a[f].prediction.size() * sizeof(float)));
+      EXPECT_EQ(a[f].stats.samples, other->stats.samples);
+      EXPECT_EQ(a[f].stats.hits, other->stats.hits);
+      EXPECT_EQ(a[f].stats.bricksSkipped, other->stats.bricksSkipped);
+    }
+}
+
+TEST(Renderer, PredictedFramesMatchFullTraversalOnASmoothSurface)
+{
+  // The paper's 1 degree per frame: compare each predicted frame with a full traversal of
+  // the same camera. Thresholds: mismatch < 0.5 % of pixels, depth error within the
+  // refinement tolerance (a step of at most 1/kappaMin = 10 voxels halved 5 times).
+  const SphereScene s;
+  CpuRenderer cpu;
+  VolumeBricks bricks;
+  View predicted, reference;
+  FrameStatistics st, stRef;
+  double worstMismatch = 0.0, worstDepth = 0.0;
+  int predictedFrames = 0;
+  for (int f = 0; f < 10; ++f)
+  {
+    const FrameRequest r = s.request(1.0 * f);
+    ASSERT_EQ(cpu.render(r, bricks, predicted, st), Status::Ok);
+    FrameRequest full = r;
+    full.still = true;
+    ASSERT_EQ(cpu.render(full, bricks, reference, stRef), Status::Ok);
+    ASSERT_NE(stRef.kind, FrameKind::Predicted);
+    if (st.kind != FrameKind::Predicted)
+      continue;
+    ++predictedFrames;
+    int mismatch = 0;
+    const int n = r.width * r.height;
+    for (int i = 0; i < n; ++i)
+    {
+      const bool hp = predicted.rgba[4 * i + 3] == 255, hr = reference.rgba[4 * i + 3] == 255;
+      mismatch += hp != hr;
+      if (hp && hr)
+      {
+        const double d = std::abs(predicted.prediction.read()[i] - reference.prediction.read()[i]);
+        worstDepth = std::max(worstDepth, d);
+      }
+    }
+    worstMismatch = std::max(worstMismatch, 100.0 * mismatch / n);
+    EXPECT_GT(st.pixels[int(TraversalKind::Local)], 0u);
+    EXPECT_GT(st.pixels[int(TraversalKind::Sparse)], 0u);
+  }
+  std::printf("predicted frames %d: worst mismatch %.3f %%, worst depth difference %.4f voxel\n", predictedFrames,
+    worstMismatch, worstDepth);
+  EXPECT_EQ(predictedFrames, 9);
+  EXPECT_LT(worstMismatch, 0.5);
+  EXPECT_LT(worstDepth, 10.0 / 32.0);
+}
+
+TEST(Renderer, StatisticsAccountForEveryPixel)
+{
+  const SphereScene s;
+  const auto frames = orbit(s, 0, 3, 1.0);
+  for (const Frame& f : frames)
+  {
+    uint64_t total = 0;
+    for (uint64_t n : f.stats.pixels)
+      total += n;
+    EXPECT_EQ(total, 96u * 96u);
+    uint64_t hits = 0;
+    for (size_t i = 3; i < f.rgba.size(); i += 4)
+      hits += f.rgba[i] == 255;
+    EXPECT_EQ(f.stats.hits, hits);
+    // Every hit pays at least its normal's 6 samples.
+    EXPECT_GE(f.stats.samples, 6 * hits);
+    EXPECT_GT(f.stats.bufferBytes, 2 * 96u * 96u * sizeof(float));
+  }
+  EXPECT_TRUE(frames[0].stats.bricksRebuilt);
+  EXPECT_FALSE(frames[1].stats.bricksRebuilt);
+  EXPECT_GT(frames[0].stats.cells, 0u);
+  EXPECT_GT(frames[1].stats.bricksSkipped, 0u);
+}
+
+TEST(Renderer, BadInputGivesAStatusAndABlankFrameThenRecovers)
+{
+  const SphereScene s;
+  CpuRenderer cpu;
+  VolumeBricks bricks;
+  View view;
+  FrameStatistics st;
+  struct Case
+  {
+    const char* what;
+    Status want;
+    void (*apply)(FrameRequest&);
+  };
+  const Case cases[] = {
+    { "null data", Status::InvalidVolume, [](FrameRequest& r) { r.volume.data = nullptr; } },
+    { "zero dimension", Status::InvalidVolume, [](FrameRequest& r) { r.volume.dims.y = 0; } },
+    { "zero spacing", Status::InvalidVolume, [](FrameRequest& r) { r.volume.spacing.z = 0.0f; } },
+    { "NaN spacing", Status::InvalidVolume, [](FrameRequest& r) { r.volume.spacing.x = std::nanf(""); } },
+    { "zero width", Status::InvalidViewport, [](FrameRequest& r) { r.width = 0; } },
+    { "alpha 0", Status::InvalidSettings, [](FrameRequest& r) { r.settings.fullRefreshInterval = 0; } },
+    { "kappa 0", Status::InvalidSettings, [](FrameRequest& r) { r.settings.kappaMin = 0.0f; } },
+    { "kappa range reversed", Status::InvalidSettings, [](FrameRequest& r) { r.settings.kappaMax = 0.05f; } },
+    { "normal order 3", Status::InvalidSettings, [](FrameRequest& r) { r.settings.normalOrder = 3; } },
+    { "refinement 99", Status::InvalidSettings, [](FrameRequest& r) { r.settings.refinementIterations = 99; } },
+    { "brick 0", Status::InvalidSettings, [](FrameRequest& r) { r.settings.brickSize = 0; } },
+    { "9 lights", Status::InvalidSettings, [](FrameRequest& r) { r.shading.lightCount = 9; } },
+    { "NaN isovalue", Status::InvalidSettings, [](FrameRequest& r) { r.isovalue = std::nan(""); } },
+    { "singular camera", Status::InvalidCamera, [](FrameRequest& r) { r.worldToClip = glm::dmat4(0.0); } },
+  };
+  for (const Case& c : cases)
+  {
+    FrameRequest r = s.request(0.0, 32);
+    c.apply(r);
+    EXPECT_EQ(cpu.render(r, bricks, view, st), c.want) << c.what;
+    EXPECT_NE(std::string(statusMessage(c.want)), "");
+    if (r.width > 0)
+    {
+      ASSERT_EQ(view.rgba.size(), 4u * 32 * 32) << c.what;
+      EXPECT_TRUE(std::all_of(view.rgba.begin(), view.rgba.end(), [](uint8_t v) { return v == 0; })) << c.what;
+      EXPECT_TRUE(std::all_of(view.depth.begin(), view.depth.end(), [](float v) { return v == 1.0f; })) << c.what;
+    }
+    // The next valid request renders the surface.
+    ASSERT_EQ(cpu.render(s.request(0.0, 32), bricks, view, st), Status::Ok) << c.what;
+    EXPECT_GT(st.hits, 100u) << c.what;
+    EXPECT_NE(st.kind, FrameKind::Predicted) << "a failed frame leaves no prediction to trust: " << c.what;
+  }
+}

@@ -102,8 +102,10 @@ inline FrameRequest lookAtRequest(const VolumeDesc& vol, glm::dvec3 eye, glm::dv
   const glm::dmat4 view = glm::lookAt(eye, target, up);
   const double dist = glm::length(eye - target);
   const double aspect = double(width) / double(height);
+  // The parallel view frames the target as the 30-degree perspective view does.
+  const double halfHeight = dist * std::tan(glm::radians(15.0));
   const glm::dmat4 proj = parallel
-    ? glm::ortho(-0.5 * dist * aspect, 0.5 * dist * aspect, -0.5 * dist, 0.5 * dist, 0.1 * dist, 3.0 * dist)
+    ? glm::ortho(-halfHeight * aspect, halfHeight * aspect, -halfHeight, halfHeight, 0.1 * dist, 3.0 * dist)
     : glm::perspective(glm::radians(30.0), aspect, 0.1 * dist, 3.0 * dist);
   r.worldToClip = proj * view;
   r.eyeWorld = eye;

@@ -341,10 +341,13 @@ PBVR_HOSTDEV TraversalResult sparseTraversal(const V& vol, const BrickGrid& grid
 /// two sparse walks start at the predicted t (clamped into the span), one toward the eye
 /// and one away, and advance in lockstep, one step each per round, until one brackets
 /// the surface or both have left the volume.
-/// Nearest-to-eye rule: the first round in which either walk brackets a crossing
-/// decides; if both do in that round, the walk toward the eye wins, because its crossing
-/// is nearer. A nearer surface further toward the eye than the crossing found is not
-/// seen (the configuration of Fig. 5); the periodic full traversal repairs it.
+/// Nearest-to-eye rule: of the crossings within the same distance D of the prediction,
+/// the one nearer the eye wins. The backward walk steps first in each round, so its
+/// crossing wins a tie; when the forward walk brackets a crossing ending at tp + D, the
+/// backward walk is completed down to tp - D before the forward crossing is accepted
+/// (brick boundaries shorten steps, so the two walks need not have covered the same
+/// distance). A nearer surface further toward the eye than that is not seen (the
+/// configuration of Fig. 5); the periodic full traversal repairs it.
 template <class V>
 PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid, const Ray& ray, Interval span,
   float tPredicted, typename V::Real iso, int refineIterations, TraversalCounters& n)
@@ -374,7 +377,13 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
     if (backStepped && containsIso(bb.fa, bb.fb, Real(0)))
       return { refineBisection(vol, ray, bb, iso, refineIterations, n), true };
     if (fwd.step(vol, grid, ray, iso, bf, n) && containsIso(bf.fa, bf.fb, Real(0)))
+    {
+      const float reach = tp - (bf.tb - tp);
+      while (!back.done && back.t > reach)
+        if (back.step(vol, grid, ray, iso, bb, n) && containsIso(bb.fa, bb.fb, Real(0)))
+          return { refineBisection(vol, ray, bb, iso, refineIterations, n), true };
       return { refineBisection(vol, ray, bf, iso, refineIterations, n), true };
+    }
   }
   return {};
 }
