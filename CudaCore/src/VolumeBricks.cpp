@@ -45,7 +45,9 @@ BrickStatistics brickOf(const V& vol, glm::ivec3 b, int size)
     for (int j = lo.y; j <= hi.y; ++j)
       for (int i = lo.x; i <= hi.x; ++i)
       {
-        const double v = double(vol.at(i, j, k));
+        // The native value: at() widens to float, which would round int32 values such
+        // as 2^24 + 1 inward before the outward rounding below.
+        const double v = double(vol.native(i, j, k));
         if (!std::isfinite(v)) // NaN and +-Inf voxels never count as holding the isovalue
           continue;
         if (n == 0)
@@ -60,9 +62,9 @@ BrickStatistics brickOf(const V& vol, glm::ivec3 b, int size)
   BrickStatistics s;
   if (n == 0)
   {
-    // No finite voxel: an empty range that contains no isovalue.
-    s.min = std::numeric_limits<float>::infinity();
-    s.max = -s.min;
+    // No finite voxel: a NaN range, which contains no isovalue. (An inverted range
+    // [+inf, -inf] would contain every isovalue: containsIso accepts both orders.)
+    s.min = s.max = std::numeric_limits<float>::quiet_NaN();
     s.variance = 0.0f;
     return s;
   }

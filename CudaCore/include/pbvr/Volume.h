@@ -112,9 +112,13 @@ struct VolumeView
 
   /// Value at voxel (i, j, k), which must be inside the volume. 64-bit offsets: volumes
   /// may exceed 2^31 voxels.
-  PBVR_HOSTDEV Real at(int i, int j, int k) const
+  PBVR_HOSTDEV Real at(int i, int j, int k) const { return Real(native(i, j, k)); }
+
+  /// The stored value itself, before widening to Real (int32 and uint32 values above 2^24
+  /// do not survive the float conversion; brick ranges must see the exact value).
+  PBVR_HOSTDEV T native(int i, int j, int k) const
   {
-    return Real(data[int64_t(i) * strides.x + int64_t(j) * strides.y + int64_t(k) * strides.z]);
+    return data[int64_t(i) * strides.x + int64_t(j) * strides.y + int64_t(k) * strides.z];
   }
 
   /// The 8 corner values of cell c (clamped at the faces of the volume).
