@@ -62,8 +62,9 @@ struct Bracket
 /// Bisection on the sampled field inside a bracket that contains the isovalue, then the
 /// linear solve of A.1 in the final sub-bracket (free: both ends are known). After n
 /// iterations the result lies in a sub-bracket of width (tb - ta) / 2^n that contains a
-/// root of the trilinear field along the ray. The near half is tested first, so of
-/// several roots the one nearer the eye is kept.
+/// root of the trilinear field along the ray. The near half is tested first, so where it
+/// changes sign its root is kept over one in the far half (two roots inside one half
+/// cancel and are not seen: a bracket is no finer than its step).
 template <class V>
 PBVR_HOSTDEV float refineBisection(
   const V& vol, const Ray& ray, Bracket<typename V::Real> b, typename V::Real iso, int iterations, TraversalCounters& n)
@@ -143,10 +144,12 @@ PBVR_HOSTDEV inline float firstCubicRoot(const Real g[4])
   }
   u[nu++] = Real(1);
 
-  Real a = u[0], fa = eval(a);
+  // The ends take the given values: the monomial form rounds at u = 1, and could turn a
+  // root at (or within rounding of) the cell's exit into a miss here and in the next cell.
+  Real a = u[0], fa = g[0];
   for (int i = 1; i < nu; ++i)
   {
-    Real b = u[i], fb = eval(b);
+    Real b = u[i], fb = i == nu - 1 ? g[3] : eval(b);
     if (containsIso(fa, fb, Real(0)))
     {
       // Monotone piece with a sign change: bisect to float resolution of a cell.
