@@ -19,35 +19,12 @@ namespace pbvr::test
 namespace
 {
 
-/// The trilinear interpolant of packed float voxels in double, clamp addressing, from
-/// the definition (independent of VolumeView::sample).
+/// The trilinear interpolant of packed float voxels (the shared reference).
 struct Interpolant
 {
   const std::vector<float>& v;
   glm::ivec3 dims;
-
-  double operator()(glm::dvec3 p) const
-  {
-    double w[3];
-    int i0[3], i1[3];
-    for (int a = 0; a < 3; ++a)
-    {
-      const double q = std::fmin(std::fmax(p[a], 0.0), double(dims[a] - 1));
-      const int c = std::min(int(std::floor(q)), std::max(dims[a] - 2, 0));
-      i0[a] = c;
-      i1[a] = std::min(c + 1, dims[a] - 1);
-      w[a] = q - c;
-    }
-    double s = 0.0;
-    for (int corner = 0; corner < 8; ++corner)
-    {
-      const int i = corner & 1, j = (corner >> 1) & 1, k = corner >> 2;
-      const double wt = (i ? w[0] : 1 - w[0]) * (j ? w[1] : 1 - w[1]) * (k ? w[2] : 1 - w[2]);
-      const size_t x = size_t(i ? i1[0] : i0[0]), y = size_t(j ? i1[1] : i0[1]), z = size_t(k ? i1[2] : i0[2]);
-      s += wt * double(v[x + size_t(dims.x) * (y + size_t(dims.y) * z)]);
-    }
-    return s;
-  }
+  double operator()(glm::dvec3 p) const { return referenceTrilinear(v, dims, p); }
 };
 
 glm::dvec3 at(const Ray& r, double t)

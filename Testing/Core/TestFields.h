@@ -7,6 +7,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <vector>
@@ -47,6 +48,32 @@ VolumeDesc describe(const std::vector<T>& data, glm::ivec3 dims, glm::vec3 spaci
   d.dims = dims;
   d.spacing = spacing;
   return d;
+}
+
+/// Trilinear interpolation written from its definition, the weighted sum of the 8 voxels
+/// around p, in double with clamp addressing (p is clamped to [0, n-1] first): the
+/// independent reference for VolumeView::sample and for roots of the interpolant.
+template <class T>
+double referenceTrilinear(const std::vector<T>& v, glm::ivec3 dims, glm::dvec3 p)
+{
+  int i0[3], i1[3];
+  double f[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const double q = std::fmin(std::fmax(p[a], 0.0), double(dims[a] - 1));
+    i0[a] = std::min(int(std::floor(q)), std::max(dims[a] - 2, 0));
+    i1[a] = std::min(i0[a] + 1, dims[a] - 1);
+    f[a] = q - i0[a];
+  }
+  double s = 0.0;
+  for (int c = 0; c < 8; ++c)
+  {
+    const int bx = c & 1, by = (c >> 1) & 1, bz = (c >> 2) & 1;
+    const double w = (bx ? f[0] : 1.0 - f[0]) * (by ? f[1] : 1.0 - f[1]) * (bz ? f[2] : 1.0 - f[2]);
+    const size_t x = size_t(bx ? i1[0] : i0[0]), y = size_t(by ? i1[1] : i0[1]), z = size_t(bz ? i1[2] : i0[2]);
+    s += w * double(v[x + size_t(dims.x) * (y + size_t(dims.y) * z)]);
+  }
+  return s;
 }
 
 /// Distance from a centre: the sphere of radius R is the isosurface f = R.

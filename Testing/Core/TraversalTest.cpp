@@ -59,31 +59,8 @@ struct TestVolume
 
   Interval span(const Ray& r) const { return intersectBox(r, glm::vec3(0.0f), glm::vec3(dims - 1), 0.0f, kFar); }
 
-  /// The trilinear interpolant of the voxels in double with clamp addressing, written
-  /// from the definition (independent of VolumeView::sample).
-  double interpolant(glm::dvec3 p) const
-  {
-    double w[3];
-    int i0[3], i1[3];
-    for (int a = 0; a < 3; ++a)
-    {
-      const double q = std::fmin(std::fmax(p[a], 0.0), double(dims[a] - 1));
-      const int c = std::min(int(std::floor(q)), std::max(dims[a] - 2, 0));
-      i0[a] = c;
-      i1[a] = std::min(c + 1, dims[a] - 1);
-      w[a] = q - c;
-    }
-    double s = 0.0;
-    for (int k = 0; k < 2; ++k)
-      for (int j = 0; j < 2; ++j)
-        for (int i = 0; i < 2; ++i)
-        {
-          const double wi = i ? w[0] : 1.0 - w[0], wj = j ? w[1] : 1.0 - w[1], wk = k ? w[2] : 1.0 - w[2];
-          const int x = i ? i1[0] : i0[0], y = j ? i1[1] : i0[1], z = k ? i1[2] : i0[2];
-          s += wi * wj * wk * double(values[size_t(x) + size_t(dims.x) * (size_t(y) + size_t(dims.y) * size_t(z))]);
-        }
-    return s;
-  }
+  /// The trilinear interpolant of the voxels in double (independent of VolumeView::sample).
+  double interpolant(glm::dvec3 p) const { return referenceTrilinear(values, dims, p); }
 };
 
 /// First root in [t0, t1] of g(t), by dense sampling (step h) and 60 bisections in

@@ -16,33 +16,6 @@ namespace pbvr
 namespace
 {
 
-// Trilinear interpolation written as the weighted sum of the 8 voxels around p, in
-// double: the hand-computed reference for VolumeView::sample. Coordinates are clamped to
-// [0, n-1] first, which is what clamp addressing means for a point outside the box.
-template <class T>
-double referenceSample(const std::vector<T>& v, glm::ivec3 dims, glm::dvec3 p)
-{
-  double q[3];
-  int i0[3], i1[3];
-  double f[3];
-  for (int a = 0; a < 3; ++a)
-  {
-    q[a] = std::min(std::max(p[a], 0.0), double(dims[a] - 1));
-    i0[a] = std::min(int(std::floor(q[a])), std::max(dims[a] - 2, 0));
-    i1[a] = std::min(i0[a] + 1, dims[a] - 1);
-    f[a] = q[a] - i0[a];
-  }
-  auto at = [&](int i, int j, int k) { return double(v[size_t(i) + size_t(dims.x) * (j + size_t(dims.y) * k)]); };
-  double s = 0.0;
-  for (int c = 0; c < 8; ++c)
-  {
-    const int bx = c & 1, by = (c >> 1) & 1, bz = (c >> 2) & 1;
-    const double w = (bx ? f[0] : 1.0 - f[0]) * (by ? f[1] : 1.0 - f[1]) * (bz ? f[2] : 1.0 - f[2]);
-    s += w * at(bx ? i1[0] : i0[0], by ? i1[1] : i0[1], bz ? i1[2] : i0[2]);
-  }
-  return s;
-}
-
 std::vector<float> randomValues(size_t n, unsigned seed)
 {
   std::mt19937 rng(seed);
@@ -64,7 +37,7 @@ TEST(Volume, TrilinearMatchesWeightedSumAtRandomPoints)
   for (int n = 0; n < 5000; ++n)
   {
     const glm::vec3 p(ux(rng), uy(rng), uz(rng));
-    const double ref = referenceSample(v, dims, glm::dvec3(p));
+    const double ref = test::referenceTrilinear(v, dims, glm::dvec3(p));
     const double err = std::abs(double(vol.sample(p)) - ref);
     maxErr = std::max(maxErr, err);
     // Values are O(10); float interpolation loses a few ulps of that.
@@ -90,7 +63,7 @@ TEST(Volume, ClampAddressingGivesTheEdgeValueOutsideTheBox)
     const glm::vec3 p(u(rng), u(rng), u(rng));
     const glm::vec3 q = glm::clamp(p, glm::vec3(0.0f), glm::vec3(dims - 1));
     // The edge value: the sample at the nearest point of the box, by the reference.
-    EXPECT_NEAR(vol.sample(p), referenceSample(v, dims, glm::dvec3(q)), 2e-5);
+    EXPECT_NEAR(vol.sample(p), test::referenceTrilinear(v, dims, glm::dvec3(q)), 2e-5);
     EXPECT_EQ(vol.sample(p), vol.sample(q));
   }
   // Far outside, beyond any corner, is the corner voxel itself.
@@ -116,7 +89,7 @@ TEST(Volume, AxesOfOneVoxelSampleTheRemainingAxes)
       const glm::vec3 p(u(rng), u(rng), u(rng));
       const float s = vol.sample(p);
       ASSERT_TRUE(std::isfinite(s));
-      EXPECT_NEAR(s, referenceSample(v, dims, glm::dvec3(p)), 2e-5)
+      EXPECT_NEAR(s, test::referenceTrilinear(v, dims, glm::dvec3(p)), 2e-5)
         << "dims " << dims.x << "x" << dims.y << "x" << dims.z;
     }
     if (dims == glm::ivec3(1))
