@@ -9,6 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(BUILD_SHARED_LIBS ON)
+include(GNUInstallDirs)
 
 # CUDA is optional. AUTO: build the CUDA parts when nvcc is found; ON: require it.
 set(PBVR_CUDA AUTO CACHE STRING "Build the CUDA backend: AUTO, ON or OFF")
@@ -37,9 +38,55 @@ find_package(OpenEXR CONFIG REQUIRED)
 find_package(GTest CONFIG REQUIRED)
 # ParaView 5.11's own VTK 9.2 (Debian's separate VTK 9.1 conflicts with its Python).
 find_package(ParaView CONFIG REQUIRED COMPONENTS RemotingViews)
-find_package(VTK CONFIG REQUIRED COMPONENTS CommonCore RenderingCore RenderingOpenGL2 RenderingVolume IOXML)
+find_package(VTK CONFIG REQUIRED COMPONENTS
+  CommonCore CommonDataModel CommonExecutionModel CommonMath RenderingCore RenderingOpenGL2 RenderingVolume
+  RenderingVolumeOpenGL2 glew opengl
+  # test dependencies of the mapper module
+  FiltersCore FiltersSources ImagingCore IOImage IOXML InteractionStyle TestingCore TestingRendering
+  # Python wrapping
+  Python WrappingPythonCore)
 message(STATUS "pbvr: ParaView ${ParaView_VERSION}, VTK ${VTK_VERSION}, TBB ${TBB_VERSION}, OpenEXR ${OpenEXR_VERSION}")
 
 enable_testing()
+include(CTest)
 add_subdirectory(CudaCore)
-add_subdirectory(Testing)
+
+# The VTK mapper module. Its test directory is the project's Testing/ (the core tests,
+# the C++ image tests and the Python tests), with baselines in Testing/Data/Baseline.
+set(PBVR_DATA_DIR "${CMAKE_SOURCE_DIR}/Data")
+set(PBVR_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
+  "Development volumes that may not ship in Data/ (tests skip where absent)")
+file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/Testing/Temporary")
+vtk_module_scan(
+  MODULE_FILES "${CMAKE_SOURCE_DIR}/Mapper/vtk.module"
+  REQUEST_MODULES PBVR::Mapper
+  PROVIDES_MODULES pbvr_modules
+  ENABLE_TESTS ON)
+vtk_module_build(
+  MODULES ${pbvr_modules}
+  INSTALL_EXPORT PBVR
+  HEADERS_DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/pbvr"
+  CMAKE_DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/pbvr"
+  TEST_DIRECTORY_NAME "../Testing"
+  TEST_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/Testing/Temporary"
+  TEST_DATA_TARGET pbvr-data)
+
+# Python: `import pbvr` with /usr/bin/python3 next to ParaView's vtk.
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
+vtk_module_python_default_destination(PBVR_PYTHON_DESTINATION)
+vtk_module_wrap_python(
+  MODULES ${pbvr_modules}
+  TARGET PBVR::Python
+  PYTHON_PACKAGE "pbvr"
+  MODULE_DESTINATION "${PBVR_PYTHON_DESTINATION}"
+  BUILD_STATIC OFF
+  INSTALL_HEADERS OFF
+  INSTALL_EXPORT PBVRPython)
+configure_file(Mapper/Python/__init__.py "${CMAKE_BINARY_DIR}/${PBVR_PYTHON_DESTINATION}/pbvr/__init__.py" COPYONLY)
+set(PBVR_PYTHONPATH "${CMAKE_BINARY_DIR}/${PBVR_PYTHON_DESTINATION}")
+file(WRITE "${CMAKE_BINARY_DIR}/pbvr-pythonpath.txt" "${PBVR_PYTHONPATH}\n")
+
+# Baselines are plain files in the tree (no content links), so no remote store is used;
+# ExternalData only requires that one be named.
+set(ExternalData_OBJECT_STORES "${CMAKE_BINARY_DIR}/ExternalData/Objects")
+ExternalData_Add_Target(pbvr-data)

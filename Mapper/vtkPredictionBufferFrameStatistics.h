@@ -1,0 +1,93 @@
+/**
+ * @class   vtkPredictionBufferFrameStatistics
+ * @brief   What the last frame of a vtkPredictionBufferVolumeMapper cost and did.
+ *
+ * A read-only record filled by the mapper after each frame: the pixels each traversal
+ * kind handled, the field samples taken, the bricks crossed without a sample, the
+ * frame's own time, the kind of frame (predicted or one of the full-traversal reasons)
+ * and why the prediction was invalidated, if it was.
+ */
+#ifndef vtkPredictionBufferFrameStatistics_h
+#define vtkPredictionBufferFrameStatistics_h
+
+#include "pbvrMapperModule.h" // for export macro
+#include "vtkObject.h"
+
+#include <string> // for std::string
+
+class PBVRMAPPER_EXPORT vtkPredictionBufferFrameStatistics : public vtkObject
+{
+public:
+  static vtkPredictionBufferFrameStatistics* New();
+  vtkTypeMacro(vtkPredictionBufferFrameStatistics, vtkObject);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  ///@{
+  /// Pixels per traversal kind: no traversal (the ray misses the box), full, sparse, local.
+  vtkGetMacro(PixelsNone, vtkTypeInt64);
+  vtkGetMacro(PixelsFull, vtkTypeInt64);
+  vtkGetMacro(PixelsSparse, vtkTypeInt64);
+  vtkGetMacro(PixelsLocal, vtkTypeInt64);
+  ///@}
+
+  /// Pixels that hit the surface.
+  vtkGetMacro(Hits, vtkTypeInt64);
+  /// Trilinear field evaluations (traversal, refinement and normals).
+  vtkGetMacro(Samples, vtkTypeInt64);
+  /// Cells whose corners full traversal read.
+  vtkGetMacro(Cells, vtkTypeInt64);
+  /// Brick crossings skipped without a sample, over all rays.
+  vtkGetMacro(BricksSkipped, vtkTypeInt64);
+  /// The frame's own time in the mapper: core frame plus display, in milliseconds.
+  vtkGetMacro(FrameTimeMs, double);
+  /// The core's part of FrameTimeMs (planning, bricks when rebuilt, pixels).
+  vtkGetMacro(TraversalTimeMs, double);
+  /// Time spent rebuilding brick statistics this frame (0 when they were current).
+  vtkGetMacro(BrickBuildMs, double);
+  /// Bytes held for this view: prediction buffer halves, images and bricks.
+  vtkGetMacro(BufferBytes, vtkTypeInt64);
+  /// Frames rendered in this view so far.
+  vtkGetMacro(FrameIndex, vtkTypeInt64);
+  /// True when the frame used the prediction (false: full traversal everywhere).
+  vtkGetMacro(Predicted, bool);
+  /// "predicted", "full (periodic refresh)", "full (still camera)", ...
+  const char* GetFrameKind() const { return this->FrameKind.c_str(); }
+  /// Why the prediction was invalidated before this frame, or "none".
+  const char* GetInvalidationReason() const { return this->InvalidationReason.c_str(); }
+  /// The backend that rendered the frame ("cpu" or "cuda").
+  const char* GetBackend() const { return this->Backend.c_str(); }
+
+  /// Filled by the mapper (not for users).
+  void SetValues(vtkTypeInt64 none, vtkTypeInt64 full, vtkTypeInt64 sparse, vtkTypeInt64 local, vtkTypeInt64 hits,
+    vtkTypeInt64 samples, vtkTypeInt64 cells, vtkTypeInt64 bricksSkipped, double frameMs, double traversalMs,
+    double brickMs, vtkTypeInt64 bytes, vtkTypeInt64 frameIndex, bool predicted, const char* kind,
+    const char* reason, const char* backend);
+
+protected:
+  vtkPredictionBufferFrameStatistics() = default;
+  ~vtkPredictionBufferFrameStatistics() override = default;
+
+  vtkTypeInt64 PixelsNone = 0;
+  vtkTypeInt64 PixelsFull = 0;
+  vtkTypeInt64 PixelsSparse = 0;
+  vtkTypeInt64 PixelsLocal = 0;
+  vtkTypeInt64 Hits = 0;
+  vtkTypeInt64 Samples = 0;
+  vtkTypeInt64 Cells = 0;
+  vtkTypeInt64 BricksSkipped = 0;
+  double FrameTimeMs = 0.0;
+  double TraversalTimeMs = 0.0;
+  double BrickBuildMs = 0.0;
+  vtkTypeInt64 BufferBytes = 0;
+  vtkTypeInt64 FrameIndex = 0;
+  bool Predicted = false;
+  std::string FrameKind = "none";
+  std::string InvalidationReason = "none";
+  std::string Backend = "none";
+
+private:
+  vtkPredictionBufferFrameStatistics(const vtkPredictionBufferFrameStatistics&) = delete;
+  void operator=(const vtkPredictionBufferFrameStatistics&) = delete;
+};
+
+#endif

@@ -1,0 +1,514 @@
+#include "vtkPredictionBufferVolumeMapper.h"
+
+#include "vtkPredictionBufferFrameStatistics.h"
+
+#include "vtkCamera.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkContourValues.h"
+#include "vtkDataArray.h"
+#include "vtkImageData.h"
+#include "vtkLight.h"
+#include "vtkLightCollection.h"
+#include "vtkLogger.h"
+#include "vtkMatrix4x4.h"
+#include "vtkObjectFactory.h"
+#include "vtkOpenGLQuadHelper.h"
+#include "vtkOpenGLRenderUtilities.h"
+#include "vtkOpenGLRenderWindow.h"
+#include "vtkOpenGLShaderCache.h"
+#include "vtkOpenGLState.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPointData.h"
+#include "vtkRenderWindowInteractor.h"
+#include "vtkRenderer.h"
+#include "vtkShaderProgram.h"
+#include "vtkSmartPointer.h"
+#include "vtkTextureObject.h"
+#include "vtkUnsignedCharArray.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
+#include "vtk_glew.h"
+
+#include "pbvr/Renderer.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfOutputFile.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <vector>
+
+vtkStandardNewMacro(vtkPredictionBufferVolumeMapper);
+
+namespace
+{
+
+// VTK matrices are row-major (element(row, col)); GLM is column-major.
+glm::dmat4 toGlm(const vtkMatrix4x4* m)
+{
+  glm::dmat4 g;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      g[c][r] = m->GetElement(r, c);
+  return g;
+}
+
+bool scalarTypeOf(int vtkType, pbvr::ScalarType& out)
+{
+  switch (vtkType)
+  {
+    case VTK_SIGNED_CHAR: out = pbvr::ScalarType::Int8; return true;
+#if VTK_TYPE_CHAR_IS_SIGNED
+    case VTK_CHAR: out = pbvr::ScalarType::Int8; return true;
+#else
+    case VTK_CHAR: out = pbvr::ScalarType::UInt8; return true;
+#endif
+    case VTK_UNSIGNED_CHAR: out = pbvr::ScalarType::UInt8; return true;
+    case VTK_SHORT: out = pbvr::ScalarType::Int16; return true;
+    case VTK_UNSIGNED_SHORT: out = pbvr::ScalarType::UInt16; return true;
+    case VTK_INT: out = pbvr::ScalarType::Int32; return true;
+    case VTK_UNSIGNED_INT: out = pbvr::ScalarType::UInt32; return true;
+    case VTK_FLOAT: out = pbvr::ScalarType::Float32; return true;
+    case VTK_DOUBLE: out = pbvr::ScalarType::Float64; return true;
+    default: return false;
+  }
+}
+
+// The paper's figures: depth in grey (near is light) and the flags in colour.
+void colourPrediction(const float* d, int n, unsigned char* rgb)
+{
+  float tMin = pbvr::kFar, tMax = 0.0f;
+  for (int i = 0; i < n; ++i)
+    if (d[i] >= 0.0f)
+    {
+      tMin = std::min(tMin, d[i]);
+      tMax = std::max(tMax, d[i]);
+    }
+  const float range = tMax > tMin ? tMax - tMin : 1.0f;
+  for (int i = 0; i < n; ++i)
+  {
+    unsigned char* p = rgb + 3 * i;
+    switch (pbvr::predictionState(d[i]))
+    {
+      case pbvr::PredictionState::Hit:
+      {
+        const auto g = static_cast<unsigned char>(230.0f - 180.0f * (d[i] - tMin) / range);
+        p[0] = p[1] = p[2] = g;
+        break;
+      }
+      case pbvr::PredictionState::HitBoxMissSurface: p[0] = 40; p[1] = 70; p[2] = 170; break;
+      case pbvr::PredictionState::MissBox: p[0] = p[1] = p[2] = 0; break;
+      case pbvr::PredictionState::NoInfo: p[0] = 200; p[1] = 30; p[2] = 30; break;
+    }
+  }
+}
+
+} // namespace
+
+struct vtkPredictionBufferVolumeMapper::Internals
+{
+  // What one view (renderer) keeps between frames.
+  struct ViewState
+  {
+    pbvr::View view;
+    std::vector<float> opaqueDepth;
+    vtkSmartPointer<vtkTextureObject> colour, depth;
+    std::unique_ptr<vtkOpenGLQuadHelper> quad;
+    int width = 0, height = 0;
+  };
+
+  pbvr::CpuRenderer cpu;
+  pbvr::VolumeBricks bricks;
+  std::map<vtkRenderer*, ViewState> views;
+  vtkRenderer* lastRenderer = nullptr;
+  vtkNew<vtkPredictionBufferFrameStatistics> stats;
+  vtkNew<vtkImageData> predictionImage;
+  bool backendLogged = false;
+
+  ViewState* find(vtkRenderer* ren)
+  {
+    auto it = this->views.find(ren ? ren : this->lastRenderer);
+    return it == this->views.end() ? nullptr : &it->second;
+  }
+
+  void releaseGL(vtkWindow* w)
+  {
+    for (auto& kv : this->views)
+    {
+      ViewState& v = kv.second;
+      if (v.colour)
+        v.colour->ReleaseGraphicsResources(w);
+      if (v.depth)
+        v.depth->ReleaseGraphicsResources(w);
+      if (v.quad)
+        v.quad->ReleaseGraphicsResources(w);
+      v.quad.reset();
+    }
+  }
+};
+
+vtkPredictionBufferVolumeMapper::vtkPredictionBufferVolumeMapper()
+  : Impl(new Internals)
+{
+}
+
+vtkPredictionBufferVolumeMapper::~vtkPredictionBufferVolumeMapper() = default;
+
+void vtkPredictionBufferVolumeMapper::SetNormalOrder(int order)
+{
+  if (order != 2 && order != 4)
+  {
+    vtkErrorMacro("NormalOrder must be 2 or 4, not " << order << "; keeping " << this->NormalOrder);
+    return;
+  }
+  if (order != this->NormalOrder)
+  {
+    this->NormalOrder = order;
+    this->Modified();
+  }
+}
+
+vtkPredictionBufferFrameStatistics* vtkPredictionBufferVolumeMapper::GetLastFrameStatistics()
+{
+  return this->Impl->stats;
+}
+
+void vtkPredictionBufferVolumeMapper::InvalidatePrediction()
+{
+  for (auto& kv : this->Impl->views)
+    kv.second.view.prediction.invalidate();
+}
+
+void vtkPredictionBufferVolumeMapper::ReleaseGraphicsResources(vtkWindow* window)
+{
+  this->Impl->releaseGL(window);
+}
+
+void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
+{
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  Internals& in = *this->Impl;
+  if (!ren || !vol)
+  {
+    vtkErrorMacro("Render needs a renderer and a volume.");
+    return;
+  }
+  vtkOpenGLRenderWindow* win = vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow());
+  if (!win)
+  {
+    vtkErrorMacro("vtkPredictionBufferVolumeMapper needs an OpenGL render window.");
+    return;
+  }
+
+  // --- Input and scalars.
+  if (vtkAlgorithm* alg = this->GetInputAlgorithm())
+    alg->Update();
+  vtkImageData* input = vtkImageData::SafeDownCast(this->GetInput());
+  if (!input)
+  {
+    vtkErrorMacro("No vtkImageData input: vtkPredictionBufferVolumeMapper renders image data only.");
+    return;
+  }
+  int cellFlag = 0;
+  vtkDataArray* scalars = vtkAbstractMapper::GetScalars(
+    input, this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
+  if (!scalars)
+  {
+    vtkErrorMacro("The input has no scalars to render (check SelectScalarArray and the scalar mode).");
+    return;
+  }
+  if (cellFlag)
+  {
+    vtkErrorMacro("Cell scalars are not supported: the isosurface needs point scalars "
+                  "(convert with vtkCellDataToPointData).");
+    return;
+  }
+  pbvr::VolumeDesc desc;
+  if (!scalarTypeOf(scalars->GetDataType(), desc.type))
+  {
+    vtkErrorMacro("Scalar type " << scalars->GetDataTypeAsString() << " is not supported.");
+    return;
+  }
+  const int* ext = input->GetExtent();
+  desc.dims = glm::ivec3(ext[1] - ext[0] + 1, ext[3] - ext[2] + 1, ext[5] - ext[4] + 1);
+  if (desc.dims.x < 1 || desc.dims.y < 1 || desc.dims.z < 1 ||
+    scalars->GetNumberOfTuples() < vtkIdType(desc.dims.x) * desc.dims.y * desc.dims.z)
+  {
+    vtkErrorMacro("The input's extent is empty or larger than its scalar array.");
+    return;
+  }
+  // Component 0 of an interleaved array is a strided view: no copy.
+  const int64_t nc = scalars->GetNumberOfComponents();
+  desc.data = scalars->GetVoidPointer(0);
+  desc.strides = { nc, nc * desc.dims.x, nc * desc.dims.x * int64_t(desc.dims.y) };
+  const double* sp = input->GetSpacing();
+  desc.spacing = glm::vec3(float(sp[0]), float(sp[1]), float(sp[2]));
+
+  // --- Property: isovalue, colour, shading.
+  vtkVolumeProperty* prop = vol->GetProperty();
+  vtkContourValues* isoValues = prop ? prop->GetIsoSurfaceValues() : nullptr;
+  if (!isoValues || isoValues->GetNumberOfContours() < 1)
+  {
+    vtkErrorMacro("No isovalue: set one with volumeProperty->GetIsoSurfaceValues()->SetValue(0, v).");
+    return;
+  }
+  pbvr::FrameRequest req;
+  req.isovalue = isoValues->GetValue(0);
+  double rgb[3] = { 1.0, 1.0, 1.0 };
+  if (prop->GetColorChannels(0) == 3 && prop->GetRGBTransferFunction(0))
+    prop->GetRGBTransferFunction(0)->GetColor(req.isovalue, rgb);
+  else if (prop->GetGrayTransferFunction(0))
+    rgb[0] = rgb[1] = rgb[2] = prop->GetGrayTransferFunction(0)->GetValue(req.isovalue);
+  req.shading.color = glm::vec3(float(rgb[0]), float(rgb[1]), float(rgb[2]));
+  if (prop->GetShade(0))
+  {
+    req.shading.ambient = float(prop->GetAmbient(0));
+    req.shading.diffuse = float(prop->GetDiffuse(0));
+    req.shading.specular = float(prop->GetSpecular(0));
+    req.shading.specularPower = float(prop->GetSpecularPower(0));
+  }
+  else
+  {
+    // Unshaded: the transfer function colour itself, as VTK's mappers draw it.
+    req.shading.ambient = 1.0f;
+    req.shading.diffuse = req.shading.specular = 0.0f;
+  }
+
+  // --- Geometry: index -> world and the camera.
+  vtkNew<vtkMatrix4x4> extentShift;
+  for (int a = 0; a < 3; ++a)
+    extentShift->SetElement(a, 3, ext[2 * a]);
+  req.indexToWorld = toGlm(vol->GetMatrix()) * toGlm(input->GetIndexToPhysicalMatrix()) * toGlm(extentShift);
+  int width = 0, height = 0, x0 = 0, y0 = 0;
+  ren->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
+  if (width < 1 || height < 1)
+    return;
+  vtkCamera* cam = ren->GetActiveCamera();
+  const double aspect = double(width) / double(height);
+  req.worldToClip = toGlm(cam->GetCompositeProjectionTransformMatrix(aspect, -1, 1));
+  double eye[3], focal[3];
+  cam->GetPosition(eye);
+  cam->GetFocalPoint(focal);
+  req.eyeWorld = glm::dvec3(eye[0], eye[1], eye[2]);
+  req.parallel = cam->GetParallelProjection() != 0;
+  req.width = width;
+  req.height = height;
+
+  // Lights, as directional lights toward the surface (positional lights by their
+  // direction to the focal point).
+  vtkLightCollection* lights = ren->GetLights();
+  vtkCollectionSimpleIterator lit;
+  lights->InitTraversal(lit);
+  while (vtkLight* light = lights->GetNextLight(lit))
+  {
+    if (!light->GetSwitch() || req.shading.lightCount >= pbvr::kMaxLights)
+      continue;
+    double p[3], f[3];
+    if (light->LightTypeIsHeadlight())
+    {
+      std::copy(eye, eye + 3, p);
+      std::copy(focal, focal + 3, f);
+    }
+    else
+    {
+      light->GetTransformedPosition(p);
+      light->GetTransformedFocalPoint(f);
+    }
+    const glm::dvec3 d(p[0] - f[0], p[1] - f[1], p[2] - f[2]);
+    if (glm::length(d) == 0.0)
+      continue;
+    const float k = float(light->GetIntensity());
+    pbvr::Light& L = req.shading.lights[req.shading.lightCount++];
+    L.direction = glm::vec3(glm::normalize(d));
+    const double* dc = light->GetDiffuseColor();
+    const double* sc = light->GetSpecularColor();
+    L.diffuseColor = k * glm::vec3(float(dc[0]), float(dc[1]), float(dc[2]));
+    L.specularColor = k * glm::vec3(float(sc[0]), float(sc[1]), float(sc[2]));
+  }
+
+  // --- Settings and the view's state.
+  req.settings.predictionEnabled = this->PredictionEnabled;
+  req.settings.fullRefreshInterval = this->FullRefreshInterval;
+  req.settings.kappaMin = float(this->KappaMin);
+  req.settings.kappaMax = float(this->KappaMax);
+  req.settings.brickSize = this->BrickSize;
+  req.settings.refinementIterations = this->RefinementIterations;
+  req.settings.normalOrder = this->NormalOrder;
+  req.settings.intersectionMode =
+    this->IntersectionMode == EXACT ? pbvr::IntersectionMode::Exact : pbvr::IntersectionMode::Linear;
+  req.volume = desc;
+  req.dataVersion = std::max(input->GetMTime(), scalars->GetMTime());
+  vtkRenderWindowInteractor* iren = win->GetInteractor();
+  req.still = iren && win->GetDesiredUpdateRate() <= iren->GetStillUpdateRate();
+
+  if (this->Backend == CUDA)
+    vtkErrorMacro("The CUDA backend was requested but this build has none; rendering this frame on the CPU.");
+  else if (!in.backendLogged)
+  {
+    vtkLog(INFO, "vtkPredictionBufferVolumeMapper: CPU backend (this build has no CUDA backend).");
+    in.backendLogged = true;
+  }
+
+  Internals::ViewState& vs = in.views[ren];
+  in.lastRenderer = ren;
+  vs.view.prediction.maxPredictionAngleDeg = float(this->MaximumPredictionAngle);
+  // Stop rays at the opaque geometry already drawn (volumes render after it).
+  vs.opaqueDepth.resize(size_t(width) * size_t(height));
+  if (win->GetZbufferData(x0, y0, x0 + width - 1, y0 + height - 1, vs.opaqueDepth.data()))
+    req.opaqueDepth = vs.opaqueDepth.data();
+
+  in.cpu.setThreads(this->NumberOfThreads);
+  pbvr::FrameStatistics fs;
+  const pbvr::Status status = in.cpu.render(req, in.bricks, vs.view, fs);
+  if (status != pbvr::Status::Ok)
+  {
+    vtkErrorMacro("Frame not rendered: " << pbvr::statusMessage(status));
+    return;
+  }
+
+  // --- Display: colour and true window depth through a full-viewport quad.
+  if (!vs.colour)
+  {
+    vs.colour = vtkSmartPointer<vtkTextureObject>::New();
+    vs.depth = vtkSmartPointer<vtkTextureObject>::New();
+  }
+  vs.colour->SetContext(win);
+  vs.depth->SetContext(win);
+  vs.colour->Create2DFromRaw(width, height, 4, VTK_UNSIGNED_CHAR, vs.view.rgba.data());
+  vs.depth->Create2DFromRaw(width, height, 1, VTK_FLOAT, vs.view.depth.data());
+  if (!vs.quad)
+  {
+    std::string fsSource = vtkOpenGLRenderUtilities::GetFullScreenQuadFragmentShaderTemplate();
+    vtkShaderProgram::Substitute(fsSource, "//VTK::FSQ::Decl", "uniform sampler2D colourTex;\nuniform sampler2D depthTex;\n");
+    vtkShaderProgram::Substitute(fsSource, "//VTK::FSQ::Impl",
+      "vec4 c = texture2D(colourTex, texCoord);\n"
+      "if (c.a == 0.0) discard;\n"
+      "gl_FragData[0] = c;\n"
+      "gl_FragDepth = texture2D(depthTex, texCoord).r;\n");
+    vs.quad = std::make_unique<vtkOpenGLQuadHelper>(
+      win, vtkOpenGLRenderUtilities::GetFullScreenQuadVertexShader().c_str(), fsSource.c_str(), "");
+  }
+  else
+    win->GetShaderCache()->ReadyShaderProgram(vs.quad->Program);
+  if (!vs.quad->Program || !vs.quad->Program->GetCompiled())
+  {
+    vtkErrorMacro("The display shader did not compile.");
+    return;
+  }
+  vtkOpenGLState* ostate = win->GetState();
+  vtkOpenGLState::ScopedglEnableDisable depthTest(ostate, GL_DEPTH_TEST);
+  vtkOpenGLState::ScopedglEnableDisable blend(ostate, GL_BLEND);
+  vtkOpenGLState::ScopedglDepthMask depthMask(ostate);
+  vtkOpenGLState::ScopedglDepthFunc depthFunc(ostate);
+  ostate->vtkglEnable(GL_DEPTH_TEST);
+  ostate->vtkglDisable(GL_BLEND);
+  ostate->vtkglDepthMask(GL_TRUE);
+  ostate->vtkglDepthFunc(GL_LEQUAL);
+  vs.colour->Activate();
+  vs.depth->Activate();
+  vs.quad->Program->SetUniformi("colourTex", vs.colour->GetTextureUnit());
+  vs.quad->Program->SetUniformi("depthTex", vs.depth->GetTextureUnit());
+  vs.quad->Render();
+  vs.depth->Deactivate();
+  vs.colour->Deactivate();
+  vs.width = width;
+  vs.height = height;
+
+  const double frameMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  using pbvr::TraversalKind;
+  in.stats->SetValues(vtkTypeInt64(fs.pixels[int(TraversalKind::None)]), vtkTypeInt64(fs.pixels[int(TraversalKind::Full)]),
+    vtkTypeInt64(fs.pixels[int(TraversalKind::Sparse)]), vtkTypeInt64(fs.pixels[int(TraversalKind::Local)]),
+    vtkTypeInt64(fs.hits), vtkTypeInt64(fs.samples), vtkTypeInt64(fs.cells), vtkTypeInt64(fs.bricksSkipped), frameMs,
+    fs.timeMs, fs.brickBuildMs, vtkTypeInt64(fs.bufferBytes), vtkTypeInt64(fs.frameIndex),
+    fs.kind == pbvr::FrameKind::Predicted, pbvr::toString(fs.kind), pbvr::toString(fs.invalidation),
+    in.cpu.name());
+}
+
+vtkImageData* vtkPredictionBufferVolumeMapper::GetPredictionImage(vtkRenderer* ren)
+{
+  Internals& in = *this->Impl;
+  vtkImageData* img = in.predictionImage;
+  Internals::ViewState* vs = in.find(ren);
+  if (!vs || vs->width < 1)
+  {
+    img->Initialize();
+    return img;
+  }
+  const int n = vs->width * vs->height;
+  img->SetDimensions(vs->width, vs->height, 1);
+  img->AllocateScalars(VTK_UNSIGNED_CHAR, 3);
+  auto* px = static_cast<unsigned char*>(img->GetScalarPointer());
+  colourPrediction(vs->view.prediction.read(), n, px);
+  img->Modified();
+  return img;
+}
+
+bool vtkPredictionBufferVolumeMapper::WriteFrameEXR(const char* path, vtkRenderer* ren)
+{
+  Internals::ViewState* vs = this->Impl->find(ren);
+  if (!path || !vs || vs->width < 1)
+  {
+    vtkErrorMacro("WriteFrameEXR: no rendered frame to write" << (path ? "" : " (no path)") << ".");
+    return false;
+  }
+  const int w = vs->width, h = vs->height;
+  const size_t n = size_t(w) * size_t(h);
+  // EXR rows run top to bottom; the frame's run bottom to top.
+  std::vector<float> channels[7];
+  for (auto& c : channels)
+    c.resize(n);
+  const float* pred = vs->view.prediction.read();
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+    {
+      const size_t src = size_t(y) * w + x, dst = size_t(h - 1 - y) * w + x;
+      for (int k = 0; k < 4; ++k)
+        channels[k][dst] = vs->view.rgba[4 * src + k] / 255.0f;
+      channels[4][dst] = vs->view.depth[src];
+      channels[5][dst] = pred[src] >= 0.0f ? pred[src] : -1.0f;
+      channels[6][dst] = float(int(pbvr::predictionState(pred[src])));
+    }
+  const char* names[7] = { "R", "G", "B", "A", "Z", "T", "S" };
+  try
+  {
+    Imf::Header header(w, h);
+    Imf::FrameBuffer fb;
+    for (int k = 0; k < 7; ++k)
+    {
+      header.channels().insert(names[k], Imf::Channel(Imf::FLOAT));
+      fb.insert(names[k],
+        Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(channels[k].data()), sizeof(float), sizeof(float) * w));
+    }
+    Imf::OutputFile file(path, header);
+    file.setFrameBuffer(fb);
+    file.writePixels(h);
+  }
+  catch (const std::exception& e)
+  {
+    vtkErrorMacro("WriteFrameEXR: cannot write " << path << ": " << e.what());
+    return false;
+  }
+  return true;
+}
+
+void vtkPredictionBufferVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "PredictionEnabled: " << this->PredictionEnabled << "\n";
+  os << indent << "FullRefreshInterval: " << this->FullRefreshInterval << "\n";
+  os << indent << "KappaMin: " << this->KappaMin << "\n";
+  os << indent << "KappaMax: " << this->KappaMax << "\n";
+  os << indent << "BrickSize: " << this->BrickSize << "\n";
+  os << indent << "RefinementIterations: " << this->RefinementIterations << "\n";
+  os << indent << "NormalOrder: " << this->NormalOrder << "\n";
+  os << indent << "IntersectionMode: " << (this->IntersectionMode == EXACT ? "exact" : "linear") << "\n";
+  os << indent << "Backend: " << (this->Backend == CUDA ? "cuda" : this->Backend == CPU ? "cpu" : "auto") << "\n";
+  os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "MaximumPredictionAngle: " << this->MaximumPredictionAngle << "\n";
+}

@@ -1,0 +1,182 @@
+/**
+ * @class   vtkPredictionBufferVolumeMapper
+ * @brief   Isosurface ray casting accelerated during rotation by a prediction buffer.
+ *
+ * Renders the isosurface given by the volume property's first iso-surface value
+ * (vtkVolumeProperty::GetIsoSurfaceValues) of vtkImageData point scalars of any native
+ * type, by ray casting. Each pixel remembers where its ray met the surface (the
+ * prediction buffer of Braley et al.); while the camera rotates, the next frame starts
+ * each search there (local traversal), steps sparsely where the previous ray missed the
+ * surface, and uses full Amanatides–Woo traversal where nothing is known. Every
+ * FullRefreshInterval-th frame, and every still frame, is rendered by full traversal.
+ *
+ * A drop-in replacement for vtkGPUVolumeRayCastMapper with the ISOSURFACE blend mode:
+ * the surface colour comes from the colour transfer function at the isovalue, shading
+ * from the property (Ambient, Diffuse, Specular, SpecularPower, Shade) and the
+ * renderer's lights. The surface is written with its true window depth, so it composites
+ * with opaque geometry in either order; rays stop at opaque geometry already drawn.
+ *
+ * Prediction state is kept per renderer and is invalidated (the reason is in
+ * GetLastFrameStatistics) when the isovalue, the data, the volume's matrix, the
+ * viewport size or a setting changes, or when the view turns too far between frames.
+ * A frame is "still" (full traversal) when the camera did not move, or when the render
+ * window's desired update rate is at or below its interactor's still update rate.
+ */
+#ifndef vtkPredictionBufferVolumeMapper_h
+#define vtkPredictionBufferVolumeMapper_h
+
+#include "pbvrMapperModule.h" // for export macro
+#include "vtkVolumeMapper.h"
+
+#include <memory> // for std::unique_ptr
+
+class vtkImageData;
+class vtkPredictionBufferFrameStatistics;
+class vtkRenderer;
+
+class PBVRMAPPER_EXPORT vtkPredictionBufferVolumeMapper : public vtkVolumeMapper
+{
+public:
+  static vtkPredictionBufferVolumeMapper* New();
+  vtkTypeMacro(vtkPredictionBufferVolumeMapper, vtkVolumeMapper);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  enum IntersectionModes
+  {
+    LINEAR = 0, ///< field linear between cell entry and exit (paper, Appendix A.1)
+    EXACT = 1   ///< the trilinear field along the ray solved as a cubic in each cell
+  };
+
+  enum Backends
+  {
+    AUTO = 0, ///< CUDA where the build has it and a device exists, else the CPU
+    CPU = 1,
+    CUDA = 2
+  };
+
+  ///@{
+  /// Use the previous frame's hits to start this frame's search (default on). Off: every
+  /// frame by full traversal.
+  vtkSetMacro(PredictionEnabled, bool);
+  vtkGetMacro(PredictionEnabled, bool);
+  vtkBooleanMacro(PredictionEnabled, bool);
+  ///@}
+
+  ///@{
+  /// alpha: one frame in this many is rendered by full traversal, repairing surfaces
+  /// that local traversal cannot see (default 10; 1 = always full).
+  vtkSetClampMacro(FullRefreshInterval, int, 1, VTK_INT_MAX);
+  vtkGetMacro(FullRefreshInterval, int);
+  ///@}
+
+  ///@{
+  /// The range of kappa mapped from brick variance; the step of sparse and local
+  /// traversal is 1/kappa voxels (defaults 0.1 and 0.3: 3.3 to 10 voxels). Larger kappa:
+  /// smaller steps, fewer missed surfaces, slower.
+  vtkSetClampMacro(KappaMin, double, 1e-3, 1e3);
+  vtkGetMacro(KappaMin, double);
+  vtkSetClampMacro(KappaMax, double, 1e-3, 1e3);
+  vtkGetMacro(KappaMax, double);
+  ///@}
+
+  ///@{
+  /// Cells per brick edge for the brick statistics (default 8).
+  vtkSetClampMacro(BrickSize, int, 1, 1024);
+  vtkGetMacro(BrickSize, int);
+  ///@}
+
+  ///@{
+  /// Bisection iterations after sparse or local traversal brackets the surface
+  /// (default 5): each halves the depth error bound.
+  vtkSetClampMacro(RefinementIterations, int, 0, 30);
+  vtkGetMacro(RefinementIterations, int);
+  ///@}
+
+  ///@{
+  /// Order of the central differences for normals: 2 (6 samples) or 4 (12 samples).
+  /// Other values are refused with an error.
+  virtual void SetNormalOrder(int order);
+  vtkGetMacro(NormalOrder, int);
+  ///@}
+
+  ///@{
+  /// How full traversal solves the hit inside a cell (default LINEAR).
+  vtkSetClampMacro(IntersectionMode, int, LINEAR, EXACT);
+  vtkGetMacro(IntersectionMode, int);
+  void SetIntersectionModeToLinear() { this->SetIntersectionMode(LINEAR); }
+  void SetIntersectionModeToExact() { this->SetIntersectionMode(EXACT); }
+  ///@}
+
+  ///@{
+  /// Where the rays are cast (default AUTO).
+  vtkSetClampMacro(Backend, int, AUTO, CUDA);
+  vtkGetMacro(Backend, int);
+  void SetBackendToAuto() { this->SetBackend(AUTO); }
+  void SetBackendToCPU() { this->SetBackend(CPU); }
+  void SetBackendToCUDA() { this->SetBackend(CUDA); }
+  ///@}
+
+  ///@{
+  /// CPU threads (default 0: all cores).
+  vtkSetClampMacro(NumberOfThreads, int, 0, 4096);
+  vtkGetMacro(NumberOfThreads, int);
+  ///@}
+
+  ///@{
+  /// Largest turn of the view direction between two frames that the prediction is
+  /// trusted across, in degrees (default 10); beyond it the frame is fully traversed.
+  vtkSetClampMacro(MaximumPredictionAngle, double, 0.0, 180.0);
+  vtkGetMacro(MaximumPredictionAngle, double);
+  ///@}
+
+  /// Statistics of the last frame rendered (in any renderer).
+  vtkPredictionBufferFrameStatistics* GetLastFrameStatistics();
+
+  /// Forget every view's prediction: the next frame of each is fully traversed.
+  void InvalidatePrediction();
+
+  /**
+   * The prediction buffer written by the last frame in `ren` (the last renderer used
+   * when null), colour coded as in the paper's figures: hits in grey by depth (near is
+   * light), "hit box, missed surface" blue, "missed box" black, "no information" red.
+   * RGB unsigned char, one pixel per viewport pixel; empty before the first frame.
+   */
+  vtkImageData* GetPredictionImage(vtkRenderer* ren = nullptr);
+
+  /**
+   * Writes the last frame of `ren` (the last renderer used when null) as a
+   * multi-channel float OpenEXR file: R, G, B, A (shaded colour), Z (window depth, 1 where
+   * missed), T (ray parameter in voxels, -1 where missed) and S (prediction state: 0 hit,
+   * 1 hit box but missed surface, 2 missed box, 3 no information). Returns false with an
+   * error when there is no frame or the file cannot be written.
+   */
+  bool WriteFrameEXR(const char* path, vtkRenderer* ren = nullptr);
+
+  void Render(vtkRenderer* ren, vtkVolume* vol) override;
+  void ReleaseGraphicsResources(vtkWindow* window) override;
+
+protected:
+  vtkPredictionBufferVolumeMapper();
+  ~vtkPredictionBufferVolumeMapper() override;
+
+  bool PredictionEnabled = true;
+  int FullRefreshInterval = 10;
+  double KappaMin = 0.1;
+  double KappaMax = 0.3;
+  int BrickSize = 8;
+  int RefinementIterations = 5;
+  int NormalOrder = 2;
+  int IntersectionMode = LINEAR;
+  int Backend = AUTO;
+  int NumberOfThreads = 0;
+  double MaximumPredictionAngle = 10.0;
+
+private:
+  vtkPredictionBufferVolumeMapper(const vtkPredictionBufferVolumeMapper&) = delete;
+  void operator=(const vtkPredictionBufferVolumeMapper&) = delete;
+
+  struct Internals;
+  std::unique_ptr<Internals> Impl;
+};
+
+#endif

@@ -1,0 +1,3 @@
+# Regression image tests: PNG baselines in Testing/Data/Baseline/<test>.png.
+vtk_add_test_cxx(pbvrMapperCxxTests tests
+  TestPredictionBufferSphere.cxx)
