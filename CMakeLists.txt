@@ -57,6 +57,12 @@ set(PBVR_DATA_DIR "${CMAKE_SOURCE_DIR}/Data")
 set(PBVR_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
   "Development volumes that may not ship in Data/ (tests skip where absent)")
 file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/Testing/Temporary")
+# Where the pbvr Python package is built. Computed before vtk_module_build, which adds
+# Testing/: the Python tests there run with PYTHONPATH=${PBVR_PYTHONPATH}.
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
+vtk_module_python_default_destination(PBVR_PYTHON_DESTINATION)
+set(PBVR_PYTHONPATH "${CMAKE_BINARY_DIR}/${PBVR_PYTHON_DESTINATION}")
+file(WRITE "${CMAKE_BINARY_DIR}/pbvr-pythonpath.txt" "${PBVR_PYTHONPATH}\n")
 vtk_module_scan(
   MODULE_FILES "${CMAKE_SOURCE_DIR}/Mapper/vtk.module"
   REQUEST_MODULES PBVR::Mapper
@@ -72,8 +78,6 @@ vtk_module_build(
   TEST_DATA_TARGET pbvr-data)
 
 # Python: `import pbvr` with /usr/bin/python3 next to ParaView's vtk.
-find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
-vtk_module_python_default_destination(PBVR_PYTHON_DESTINATION)
 vtk_module_wrap_python(
   MODULES ${pbvr_modules}
   TARGET PBVR::Python
@@ -83,8 +87,6 @@ vtk_module_wrap_python(
   INSTALL_HEADERS OFF
   INSTALL_EXPORT PBVRPython)
 configure_file(Mapper/Python/__init__.py "${CMAKE_BINARY_DIR}/${PBVR_PYTHON_DESTINATION}/pbvr/__init__.py" COPYONLY)
-set(PBVR_PYTHONPATH "${CMAKE_BINARY_DIR}/${PBVR_PYTHON_DESTINATION}")
-file(WRITE "${CMAKE_BINARY_DIR}/pbvr-pythonpath.txt" "${PBVR_PYTHONPATH}\n")
 
 # Baselines are plain files in the tree (no content links), so no remote store is used;
 # ExternalData only requires that one be named.

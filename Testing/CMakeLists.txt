@@ -3,3 +3,4 @@
 # baselines in Data/Baseline.
 add_subdirectory(Core)
 add_subdirectory(Cxx)
+add_subdirectory(Python)

@@ -47,6 +47,20 @@ bool sameSettings(const TraversalSettings& a, const TraversalSettings& b)
     a.intersectionMode == b.intersectionMode;
 }
 
+// A camera that did not move: equal up to float rounding (VTK re-renders a screenshot
+// with a copy of the camera whose view angle went through a float).
+bool nearlyEqual(const glm::mat4& a, const glm::mat4& b)
+{
+  float scale = 0.0f, diff = 0.0f;
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+    {
+      scale = std::fmax(scale, std::fabs(a[c][r]));
+      diff = std::fmax(diff, std::fabs(a[c][r] - b[c][r]));
+    }
+  return diff <= 1e-6f * scale;
+}
+
 glm::vec3 centreViewDirection(const Camera& c)
 {
   return glm::normalize(unproject(c.clipToIndex, 0.0f, 0.0f, 1.0f) - unproject(c.clipToIndex, 0.0f, 0.0f, -1.0f));
@@ -95,7 +109,7 @@ FramePlan PredictionBuffer::beginFrame(const PredictionKey& key, const Camera& c
   if (reason != InvalidationReason::None)
     std::fill(halves_[current_].begin(), halves_[current_].end(), kNoInfo);
 
-  const bool sameCamera = hasCamera_ && camera.indexToClip == lastIndexToClip_;
+  const bool sameCamera = hasCamera_ && nearlyEqual(camera.indexToClip, lastIndexToClip_);
   FramePlan plan;
   plan.invalidation = reason;
   if (reason != InvalidationReason::None)

@@ -610,9 +610,10 @@ TEST(Traversal, PlateauAtIsoIsHitWhereEntered)
 
   // Local traversal (dt = 0.5) along +x: a prediction less than dt inside the plateau
   // gives a first bracket toward the eye that straddles the entry, which is found. A
-  // deeper prediction finds f = iso at both ends of its first bracket [tp - dt, tp] and
-  // returns tp - dt: a point of the plateau, not its entry (like Fig. 5, a surface nearer
-  // the eye is not seen; full traversal repairs it).
+  // deeper prediction finds f = iso at both ends of its first bracket [p - dt, p], p the
+  // pivot kLocalPivotOffset beyond the prediction, and returns p - dt: a point of the
+  // plateau, not its entry (like Fig. 5, a surface nearer the eye is not seen; full
+  // traversal repairs it).
   Ray ray;
   ray.origin = glm::vec3(-10.0f, 9.3f, 10.2f);
   ray.dir = glm::normalize(glm::vec3(1.0f, 0.02f, -0.01f));
@@ -626,7 +627,7 @@ TEST(Traversal, PlateauAtIsoIsHitWhereEntered)
   const float tp = float(tEntry + 4.0);
   const TraversalResult deep = local(vol, ray, tp, 0.5f, iterations);
   ASSERT_TRUE(deep.hit);
-  EXPECT_NEAR(deep.t, tp - 0.5f, 1e-5);
+  EXPECT_NEAR(deep.t, tp + kLocalPivotOffset - 0.5f, 1e-5);
   std::printf("[ figures  ] plateau, local from 4 voxels inside: t %.4f (entry %.4f, prediction %.4f)\n", deep.t,
     tEntry, tp);
 }

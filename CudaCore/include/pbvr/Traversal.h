@@ -228,28 +228,41 @@ PBVR_HOSTDEV TraversalResult fullTraversal(
   return {};
 }
 
-/// One sparse walk along the ray from `t` toward `tEnd` (direction s = +1 away from the
-/// eye, -1 toward it). Each step yields a bracket of at most the current brick's dt that
-/// never reaches past the brick, so every sample lies in a brick that may hold the
-/// surface; bricks that cannot are crossed without samples.
+/// One sparse walk along the ray from `from` toward `to` (direction s = +1 away from the
+/// eye, -1 toward it). The bricks are visited in ray order by the same Amanatides–Woo walk
+/// as the cells, on the brick grid; a brick that cannot hold the isovalue is crossed
+/// without a sample. Inside a brick each step yields a bracket of at most the brick's dt
+/// that never reaches past the brick, so every sample lies in a brick that may hold the
+/// surface.
 template <class V>
 struct SparseWalk
 {
   using Real = typename V::Real;
 
   float t = 0.0f, tEnd = 0.0f, s = 1.0f;
+  float tStart = 0.0f;    ///< where the walk began: brick-walk parameter u = s (t - tStart)
   float tBrickEnd = 0.0f; ///< where the current brick is left, along s
   float dt = 1.0f;
   Real f = Real(0);       ///< field minus iso at t, valid when hasSample
   bool hasSample = false, inBrick = false, done = true;
+  CellWalk bricks;
 
-  PBVR_HOSTDEV void begin(float from, float to, float direction)
+  PBVR_HOSTDEV void begin(const Ray& ray, const BrickGrid& grid, float from, float to, float direction)
   {
-    t = from;
+    t = tStart = from;
     tEnd = to;
     s = direction;
     hasSample = inBrick = false;
     done = !(s * (tEnd - t) > 0.0f);
+    if (done)
+      return;
+    // In brick units the walk's ray starts at ray(from) and runs along s dir / size: its
+    // parameter is the distance walked, in the ray's own units.
+    Ray r;
+    const float inv = 1.0f / float(grid.size);
+    r.origin = ray.at(from) * inv;
+    r.dir = (s * inv) * ray.dir;
+    bricks.begin(r, Interval{ 0.0f, s * (to - from) }, grid.count);
   }
 
   /// Advances one step; false when the walk has left its span.
@@ -258,7 +271,7 @@ struct SparseWalk
   {
     while (!done)
     {
-      if (!inBrick && !enterBrick(vol, grid, ray, iso, n))
+      if (!inBrick && !enterBrick(grid, iso, n))
         continue;
       if (!hasSample)
       {
@@ -267,7 +280,9 @@ struct SparseWalk
         hasSample = true;
       }
       float tn = t + s * dt;
-      if (s * (tn - tBrickEnd) >= 0.0f)
+      // Never past the brick; and where float resolution at t swallows dt (t + dt == t,
+      // only for t far beyond any volume's size) finish the brick in one step.
+      if (s * (tn - tBrickEnd) >= 0.0f || tn == t)
       {
         tn = tBrickEnd;
         inBrick = false;
@@ -279,48 +294,45 @@ struct SparseWalk
       else
         out = { tn, t, fn, f };
       f = fn;
-      advanceTo(tn);
+      t = tn;
+      if (!(s * (tEnd - t) > 0.0f))
+        done = true;
       return true;
     }
     return false;
   }
 
 private:
-  // Moves to tn; the walk ends at tEnd, and also when float resolution at t makes a
-  // step too small to move (t + dt == t), so it always terminates.
-  PBVR_HOSTDEV void advanceTo(float tn)
+  // Takes the next brick along the walk. Returns false when it was crossed without a
+  // sample (it cannot hold the isovalue, or the walk only touches it) or the walk is over.
+  PBVR_HOSTDEV bool enterBrick(const BrickGrid& grid, Real iso, TraversalCounters& n)
   {
-    if (tn == t || !(s * (tEnd - tn) > 0.0f))
+    glm::ivec3 b;
+    float uIn, uOut;
+    if (!bricks.next(b, uIn, uOut))
+    {
       done = true;
-    t = tn;
-  }
-
-  // Classifies the brick just ahead of t. Returns false if it was skipped (no samples).
-  PBVR_HOSTDEV bool enterBrick(const V& vol, const BrickGrid& grid, const Ray& ray, Real iso, TraversalCounters& n)
-  {
-    // Classify at a point slightly ahead so that a t lying on a brick face picks the
-    // brick the walk is about to enter; never step past the end of the span.
-    const float ahead = fminf(1e-3f, 0.5f * fabsf(tEnd - t));
-    const glm::ivec3 b = grid.brickOfCell(vol.cellOf(ray.at(t + s * ahead)));
-    glm::vec3 lo, hi;
-    grid.box(b, lo, hi);
-    const Interval in = intersectBox(ray, lo, hi, -kFar, kFar);
-    float exit = s > 0.0f ? fminf(in.t1, tEnd) : fmaxf(in.t0, tEnd);
-    // A brick must take the walk forward; rounding at a corner could say otherwise.
-    if (in.empty() || !(s * (exit - t) > 0.0f))
-      exit = s > 0.0f ? fminf(t + ahead, tEnd) : fmaxf(t - ahead, tEnd);
+      return false;
+    }
+    const float exit = tStart + s * uOut;
     const BrickStatistics& st = grid.bricks[grid.indexOf(b)];
     if (!containsIso(st.min, st.max, float(iso)))
     {
       ++n.bricksSkipped;
       hasSample = false;
-      advanceTo(exit);
-      return false;
+      t = exit;
     }
-    tBrickEnd = exit;
-    dt = st.dt;
-    inBrick = true;
-    return true;
+    else if (uOut > uIn)
+    {
+      tBrickEnd = exit;
+      dt = st.dt;
+      inBrick = true;
+    }
+    // A zero-length stay (the walk touches the brick at an edge or corner) takes no
+    // sample and keeps the last one, which lies on the shared boundary.
+    if (!(s * (tEnd - t) > 0.0f))
+      done = true;
+    return inBrick;
   }
 };
 
@@ -332,7 +344,7 @@ PBVR_HOSTDEV TraversalResult sparseTraversal(const V& vol, const BrickGrid& grid
   if (span.empty())
     return {};
   SparseWalk<V> walk;
-  walk.begin(span.t0, span.t1, 1.0f);
+  walk.begin(ray, grid, span.t0, span.t1, 1.0f);
   Bracket<typename V::Real> b;
   while (walk.step(vol, grid, ray, iso, b, n))
     if (containsIso(b.fa, b.fb, typename V::Real(0)))
@@ -340,8 +352,12 @@ PBVR_HOSTDEV TraversalResult sparseTraversal(const V& vol, const BrickGrid& grid
   return {};
 }
 
+/// How far beyond the predicted t local traversal pivots, in voxels: well below the
+/// thinnest feature a trilinear field resolves, well above float rounding of t.
+constexpr float kLocalPivotOffset = 0.05f;
+
 /// Local traversal (4.4, the text rather than the printed Algorithm 3, PAPER.md note 3):
-/// two sparse walks start at the predicted t (clamped into the span), one toward the eye
+/// two sparse walks start at the predicted t (just beyond it, clamped into the span), one toward the eye
 /// and one away, and advance in lockstep, one step each per round, until one brackets
 /// the surface or both have left the volume.
 /// Nearest-to-eye rule: of the crossings within the same distance D of the prediction,
@@ -358,10 +374,15 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
   using Real = typename V::Real;
   if (span.empty())
     return {};
-  const float tp = clampf(tPredicted, span.t0, span.t1);
+  // The stored t is a crossing: the field there equals the isovalue up to rounding, so
+  // its sign says nothing. The walks pivot a little beyond it, where the ray has entered
+  // the surface, so the backward walk's first bracket holds the crossing even when the
+  // feature is thinner than a step (pivoting exactly on it lost 2.5% of the hits of
+  // bucky on an unchanged camera).
+  const float tp = clampf(tPredicted + kLocalPivotOffset, span.t0, span.t1);
   SparseWalk<V> back, fwd;
-  back.begin(tp, span.t0, -1.0f);
-  fwd.begin(tp, span.t1, 1.0f);
+  back.begin(ray, grid, tp, span.t0, -1.0f);
+  fwd.begin(ray, grid, tp, span.t1, 1.0f);
   bool shared = false;
   while (!back.done || !fwd.done)
   {

@@ -1,0 +1,28 @@
+# Python tests: /usr/bin/python3 (Python3_EXECUTABLE) with ParaView's vtk and this build's
+# pbvr package on PYTHONPATH. ctest runs under xvfb-run (./pbvr test).
+if(NOT PBVR_PYTHONPATH)
+  message(FATAL_ERROR "PBVR_PYTHONPATH must be set before the Testing directory is added")
+endif()
+
+set(pbvr_python_tests_dir "${CMAKE_CURRENT_SOURCE_DIR}")
+set(pbvr_python_temp_dir "${CMAKE_BINARY_DIR}/Testing/Temporary")
+
+# pbvr_add_python_test(<name> <script> [args...]): the test python.<name>.
+function(pbvr_add_python_test name script)
+  add_test(NAME python.${name}
+    COMMAND "${Python3_EXECUTABLE}" "${pbvr_python_tests_dir}/${script}" ${ARGN})
+  set_tests_properties(python.${name} PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${PBVR_PYTHONPATH}"
+    LABELS "pbvr;python"
+    TIMEOUT 60)
+endfunction()
+
+pbvr_add_python_test(Import TestPythonImport.py)
+pbvr_add_python_test(RegressionImage TestPythonRegressionImage.py
+  -D "${PBVR_DATA_DIR}"
+  -B "${CMAKE_SOURCE_DIR}/Testing/Data/Baseline"
+  -T "${pbvr_python_temp_dir}")
+pbvr_add_python_test(SwapFromGPUMapper TestPythonSwapFromGPUMapper.py
+  "${PBVR_DATA_DIR}" "${pbvr_python_temp_dir}")
+pbvr_add_python_test(Example TestPythonExample.py
+  "${CMAKE_SOURCE_DIR}/Documentation/example.py" "${pbvr_python_temp_dir}")

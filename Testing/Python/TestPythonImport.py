@@ -1,0 +1,105 @@
+"""`import pbvr` next to ParaView's vtk: the class is a vtkVolumeMapper and every
+setting round-trips through the wrapping."""
+import sys
+import unittest
+
+from vtkmodules.vtkCommonCore import vtkCommand
+from vtkmodules.vtkRenderingVolume import vtkVolumeMapper
+
+import pbvr
+
+Mapper = pbvr.vtkPredictionBufferVolumeMapper
+
+
+class TestPythonImport(unittest.TestCase):
+    def setUp(self):
+        self.mapper = Mapper()
+        self.errors = []
+        # An observer takes the error instead of the output window, so refusals are checked.
+        self.mapper.AddObserver(vtkCommand.ErrorEvent, lambda obj, ev: self.errors.append(ev))
+
+    def test_is_a_vtk_volume_mapper(self):
+        # Fails when pbvr was built against another VTK than the `vtk` beside it: the base
+        # class would then be a different Python type.
+        self.assertTrue(issubclass(Mapper, vtkVolumeMapper))
+        self.assertTrue(self.mapper.IsA("vtkVolumeMapper"))
+        self.assertEqual(self.mapper.GetClassName(), "vtkPredictionBufferVolumeMapper")
+        stats = self.mapper.GetLastFrameStatistics()
+        self.assertIsInstance(stats, pbvr.vtkPredictionBufferFrameStatistics)
+        self.assertEqual(stats.GetFrameKind(), "none")
+        self.assertEqual(stats.GetFrameIndex(), 0)
+
+    def test_defaults(self):
+        m = self.mapper
+        self.assertEqual(
+            (m.GetPredictionEnabled(), m.GetFullRefreshInterval(), m.GetKappaMin(), m.GetKappaMax(),
+             m.GetBrickSize(), m.GetRefinementIterations(), m.GetNormalOrder(), m.GetIntersectionMode(),
+             m.GetBackend(), m.GetNumberOfThreads(), m.GetMaximumPredictionAngle()),
+            (True, 10, 0.1, 0.3, 8, 5, 2, Mapper.LINEAR, Mapper.AUTO, 0, 10.0))
+
+    def test_settings_round_trip(self):
+        m = self.mapper
+        for name, value in [
+            ("PredictionEnabled", False),
+            ("FullRefreshInterval", 7),
+            ("KappaMin", 0.05),
+            ("KappaMax", 0.75),
+            ("BrickSize", 16),
+            ("RefinementIterations", 9),
+            ("NormalOrder", 4),
+            ("IntersectionMode", Mapper.EXACT),
+            ("Backend", Mapper.CPU),
+            ("NumberOfThreads", 3),
+            ("MaximumPredictionAngle", 25.5),
+        ]:
+            getattr(m, "Set" + name)(value)
+            self.assertEqual(getattr(m, "Get" + name)(), value, name)
+        m.PredictionEnabledOn()
+        self.assertTrue(m.GetPredictionEnabled())
+        m.SetIntersectionModeToLinear()
+        self.assertEqual(m.GetIntersectionMode(), Mapper.LINEAR)
+        m.SetBackendToCUDA()
+        self.assertEqual(m.GetBackend(), Mapper.CUDA)
+        m.SetBackendToAuto()
+        self.assertEqual(m.GetBackend(), Mapper.AUTO)
+        self.assertEqual(self.errors, [])
+
+    def test_normal_order_three_is_refused(self):
+        m = self.mapper
+        m.SetNormalOrder(4)
+        mtime = m.GetMTime()
+        m.SetNormalOrder(3)
+        self.assertEqual(m.GetNormalOrder(), 4)
+        self.assertEqual(len(self.errors), 1)
+        self.assertEqual(m.GetMTime(), mtime)
+        m.SetNormalOrder(2)
+        self.assertEqual(m.GetNormalOrder(), 2)
+
+    def test_clamped_settings(self):
+        m = self.mapper
+        m.SetFullRefreshInterval(0)
+        self.assertEqual(m.GetFullRefreshInterval(), 1)
+        m.SetRefinementIterations(100)
+        self.assertEqual(m.GetRefinementIterations(), 30)
+        m.SetMaximumPredictionAngle(-5.0)
+        self.assertEqual(m.GetMaximumPredictionAngle(), 0.0)
+        m.SetBackend(7)
+        self.assertEqual(m.GetBackend(), Mapper.CUDA)
+
+    def test_print_self_mentions_each_setting(self):
+        m = self.mapper
+        m.SetFullRefreshInterval(7)
+        m.SetBrickSize(16)
+        m.SetNormalOrder(4)
+        m.SetIntersectionModeToExact()
+        m.SetBackendToCPU()
+        m.SetMaximumPredictionAngle(25.5)
+        text = str(m)
+        for line in ["PredictionEnabled: 1", "FullRefreshInterval: 7", "KappaMin: 0.1", "KappaMax: 0.3",
+                     "BrickSize: 16", "RefinementIterations: 5", "NormalOrder: 4", "IntersectionMode: exact",
+                     "Backend: cpu", "NumberOfThreads: 0", "MaximumPredictionAngle: 25.5"]:
+            self.assertIn(line, text)
+
+
+if __name__ == "__main__":
+    unittest.main(argv=sys.argv[:1], verbosity=2)
