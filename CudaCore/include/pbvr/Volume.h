@@ -124,17 +124,20 @@ struct VolumeView
   /// The 8 corner values of cell c (clamped at the faces of the volume).
   PBVR_HOSTDEV void cellCorners(glm::ivec3 c, Real v[8]) const
   {
-    const int i1 = glm::min(c.x + 1, dims.x - 1);
-    const int j1 = glm::min(c.y + 1, dims.y - 1);
-    const int k1 = glm::min(c.z + 1, dims.z - 1);
-    v[0] = at(c.x, c.y, c.z);
-    v[1] = at(i1, c.y, c.z);
-    v[2] = at(c.x, j1, c.z);
-    v[3] = at(i1, j1, c.z);
-    v[4] = at(c.x, c.y, k1);
-    v[5] = at(i1, c.y, k1);
-    v[6] = at(c.x, j1, k1);
-    v[7] = at(i1, j1, k1);
+    // One base offset and three steps (zero on an axis of one voxel) instead of eight
+    // three-term offsets: this runs for every cell and every sample.
+    const T* p = data + (int64_t(c.x) * strides.x + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z);
+    const int64_t dx = c.x + 1 < dims.x ? strides.x : 0;
+    const int64_t dy = c.y + 1 < dims.y ? strides.y : 0;
+    const int64_t dz = c.z + 1 < dims.z ? strides.z : 0;
+    v[0] = Real(p[0]);
+    v[1] = Real(p[dx]);
+    v[2] = Real(p[dy]);
+    v[3] = Real(p[dx + dy]);
+    v[4] = Real(p[dz]);
+    v[5] = Real(p[dx + dz]);
+    v[6] = Real(p[dy + dz]);
+    v[7] = Real(p[dx + dy + dz]);
   }
 
   /// The cell that contains index-space point p, clamped into the volume.
