@@ -177,9 +177,13 @@ PBVR_HOSTDEV inline float firstCubicRoot(const Real g[4])
 
 /// Solves for the surface inside one cell crossed on [tIn, tOut], given the cell's raw
 /// corner values. Returns the hit t, or a negative value when the cell holds none.
+/// `fPrevExit`, when given, is the field minus iso at tIn as the previous cell evaluated
+/// it: where it and this cell's own value there straddle the isovalue, the root lies on
+/// the face between them and tIn is returned. `fExit`, when given, receives this cell's
+/// value at tOut.
 template <class Real>
 PBVR_HOSTDEV inline float solveInCell(const Real c[8], glm::vec3 cellOrigin, const Ray& ray, float tIn, float tOut,
-  Real iso, IntersectionMode mode)
+  Real iso, IntersectionMode mode, const Real* fPrevExit = nullptr, Real* fExit = nullptr)
 {
   const glm::vec3 a = glm::clamp(ray.at(tIn) - cellOrigin, 0.0f, 1.0f);
   const glm::vec3 b = glm::clamp(ray.at(tOut) - cellOrigin, 0.0f, 1.0f);
@@ -188,10 +192,18 @@ PBVR_HOSTDEV inline float solveInCell(const Real c[8], glm::vec3 cellOrigin, con
     Real g[4];
     for (int k = 0; k < 4; ++k)
       g[k] = trilinear(c, a + (float(k) / 3.0f) * (b - a)) - iso;
+    if (fExit)
+      *fExit = g[3];
+    if (fPrevExit && containsIso(*fPrevExit, g[0], Real(0)))
+      return tIn;
     const float u = firstCubicRoot(g);
     return u < 0.0f ? -1.0f : tIn + u * (tOut - tIn);
   }
   const Real fin = trilinear(c, a) - iso, fout = trilinear(c, b) - iso;
+  if (fExit)
+    *fExit = fout;
+  if (fPrevExit && containsIso(*fPrevExit, fin, Real(0)))
+    return tIn;
   if (!containsIso(fin, fout, Real(0)))
     return -1.0f;
   return linearRoot(tIn, tOut, fin, fout);
@@ -208,6 +220,14 @@ PBVR_HOSTDEV TraversalResult fullTraversal(
   walk.begin(ray, span, vol.cellCount());
   glm::ivec3 cell;
   float tIn, tOut;
+  // Each cell clamps the point where the ray crosses a face into itself, so the two
+  // cells that share the face evaluate it at points a rounding apart (t's ulp is 3e-5 at
+  // t = 300). A root within that of the face can then read as above the isovalue in one
+  // cell and below it in the next and be lost in both (pinholes in headsq at 500 that
+  // sparse traversal, which samples each point once, did not have); the previous cell's
+  // exit value is passed on so that this straddle is seen as the hit on the face.
+  Real fFace = Real(0);
+  bool faceKnown = false;
   while (walk.next(cell, tIn, tOut))
   {
     Real c[8];
@@ -220,10 +240,16 @@ PBVR_HOSTDEV TraversalResult fullTraversal(
       hi = c[i] > hi ? c[i] : hi;
     }
     if (!containsIso(lo, hi, iso))
+    {
+      faceKnown = false;
       continue;
-    const float t = solveInCell(c, glm::vec3(cell), ray, tIn, tOut, iso, mode);
+    }
+    Real fExit;
+    const float t = solveInCell(c, glm::vec3(cell), ray, tIn, tOut, iso, mode, faceKnown ? &fFace : nullptr, &fExit);
     if (t >= 0.0f)
       return { t, true };
+    fFace = fExit;
+    faceKnown = true;
   }
   return {};
 }

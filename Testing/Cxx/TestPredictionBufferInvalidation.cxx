@@ -1,0 +1,160 @@
+// Each change that makes the stored hit depths meaningless must invalidate the
+// prediction: the frame after it is fully traversed, equal in colour and depth to the
+// first frame of a new mapper given the same state, and the statistics name the reason.
+// Every change is made together with a one-degree turn that alone would give a
+// predicted frame, so a missed invalidation shows as a predicted frame (and, where the
+// change moves the surface, as a wrong image).
+#include "pbvrMeasurement.h"
+
+#include "vtkDataArray.h"
+#include "vtkPredictionBufferFrameStatistics.h"
+#include "vtkTransform.h"
+
+#include <cstdio>
+#include <functional>
+
+namespace
+{
+using namespace pbvrMeasurement;
+
+// Everything the changes below touch, applied the same way to the scene under test and
+// to a new one.
+struct State
+{
+  double Isovalue = 500.0;
+  double Position[3] = { 0.0, 0.0, 0.0 };
+  double RotationZ = 0.0; // degrees, as the volume's user matrix
+  int Size[2] = { 256, 256 };
+  double KappaMax = 0.3;
+
+  void Apply(IsoScene& s) const
+  {
+    s.Property->GetIsoSurfaceValues()->SetValue(0, this->Isovalue);
+    s.Volume->SetPosition(this->Position[0], this->Position[1], this->Position[2]);
+    vtkNew<vtkTransform> user;
+    user->RotateZ(this->RotationZ);
+    s.Volume->SetUserMatrix(this->RotationZ != 0.0 ? user->GetMatrix() : nullptr);
+    s.Window->SetSize(this->Size[0], this->Size[1]);
+    s.Mapper->SetKappaMax(this->KappaMax);
+  }
+};
+
+struct Frame
+{
+  std::vector<unsigned char> Colour;
+  std::vector<float> Depth;
+};
+
+Frame Grab(IsoScene& s)
+{
+  return { ReadColour(s.Renderer), ReadDepth(s.Renderer) };
+}
+
+// Turns the camera by one degree, applies the state and renders. True when the frame
+// was predicted.
+bool Turn(IsoScene& s, const State& state)
+{
+  s.Renderer->GetActiveCamera()->Azimuth(1.0);
+  state.Apply(s);
+  s.Window->Render();
+  return s.Mapper->GetLastFrameStatistics()->GetPredicted();
+}
+
+} // namespace
+
+int TestPredictionBufferInvalidation(int, char*[])
+{
+  vtkSmartPointer<vtkImageData> image = ReadVolume(std::string(PBVR_DATA_DIR) + "/headsq/headsq.vti");
+  if (!image)
+    return EXIT_FAILURE;
+  State state;
+  IsoScene scene(image, state.Isovalue);
+  SetObliqueCamera(scene.Renderer, image);
+  scene.Window->Render();
+
+  int failed = 0;
+  auto check = [&](const char* what, const char* reason, const std::function<void()>& change) {
+    // Two predicted frames first: the buffer holds hits that the change makes stale.
+    for (int k = 0; k < 2; ++k)
+      if (!Turn(scene, state))
+      {
+        std::cerr << what << ": the frame before the change was not predicted ("
+                  << scene.Mapper->GetLastFrameStatistics()->GetFrameKind() << ").\n";
+        failed = 1;
+      }
+    change();
+    Turn(scene, state);
+    vtkPredictionBufferFrameStatistics* st = scene.Mapper->GetLastFrameStatistics();
+    const std::string gotReason = st->GetInvalidationReason(), gotKind = st->GetFrameKind();
+    const Frame got = Grab(scene);
+
+    IsoScene fresh(image, state.Isovalue);
+    state.Apply(fresh);
+    fresh.Renderer->GetActiveCamera()->DeepCopy(scene.Renderer->GetActiveCamera());
+    fresh.Window->Render();
+    const Frame want = Grab(fresh);
+
+    int colourDiff = 0;
+    float depthDiff = 0.0f;
+    size_t colourPixels = 0, depthPixels = 0;
+    const bool sameSize = got.Colour.size() == want.Colour.size() && got.Depth.size() == want.Depth.size();
+    if (sameSize)
+    {
+      for (size_t i = 0; i < got.Colour.size(); ++i)
+      {
+        const int d = std::abs(int(got.Colour[i]) - int(want.Colour[i]));
+        colourDiff = std::max(colourDiff, d);
+        colourPixels += d != 0;
+      }
+      for (size_t i = 0; i < got.Depth.size(); ++i)
+      {
+        const float d = std::abs(got.Depth[i] - want.Depth[i]);
+        depthDiff = std::max(depthDiff, d);
+        depthPixels += d != 0.0f;
+      }
+    }
+    std::printf("%-22s reason \"%s\", kind \"%s\"; against a new mapper: max colour difference %d (%zu values), "
+                "max depth difference %g (%zu pixels)\n",
+      what, gotReason.c_str(), gotKind.c_str(), colourDiff, colourPixels, double(depthDiff), depthPixels);
+
+    if (gotReason != reason || gotKind != "full (no prediction)")
+    {
+      std::cerr << what << ": reason \"" << gotReason << "\" and kind \"" << gotKind << "\", expected \"" << reason
+                << "\" and \"full (no prediction)\".\n";
+      failed = 1;
+    }
+    // Both frames are full traversals of the same state: the same arithmetic, so equal
+    // up to one step of 8-bit colour and of the 24-bit depth buffer.
+    if (!sameSize || colourDiff > 1 || depthDiff > 1.0f / 16777215.0f * 1.01f)
+    {
+      std::cerr << what << ": the frame differs from a new mapper's (sizes " << (sameSize ? "equal" : "differ")
+                << ", colour " << colourDiff << ", depth " << depthDiff << ").\n";
+      failed = 1;
+    }
+    // The prediction comes back on the next turn.
+    if (!Turn(scene, state))
+    {
+      std::cerr << what << ": the frame after the invalidated one was not predicted.\n";
+      failed = 1;
+    }
+  };
+
+  check("isovalue", "isovalue changed", [&] { state.Isovalue = 1150.0; });
+  check("data", "data changed", [&] {
+    // Cut the head open: zero the top third of the slices.
+    vtkDataArray* scalars = image->GetPointData()->GetScalars();
+    const int* dims = image->GetDimensions();
+    const vtkIdType slice = vtkIdType(dims[0]) * dims[1];
+    for (vtkIdType i = slice * (2 * dims[2] / 3); i < slice * dims[2]; ++i)
+      scalars->SetComponent(i, 0, 0.0);
+    scalars->Modified();
+  });
+  check("volume position", "volume matrix changed", [&] { state.Position[0] = 12.0; });
+  check("volume user matrix", "volume matrix changed", [&] { state.RotationZ = 5.0; });
+  check("window size", "viewport size changed", [&] {
+    state.Size[0] = 240;
+    state.Size[1] = 200;
+  });
+  check("KappaMax", "traversal settings changed", [&] { state.KappaMax = 0.5; });
+  return failed;
+}
