@@ -194,6 +194,8 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   Internals& in = *this->Impl;
+  // Until this frame is rendered the statistics say so: a frame refused below is blank.
+  in.stats->SetValues(0, 0, 0, 0, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0, 0, false, "not rendered", "none", in.cpu.name());
   if (!ren || !vol)
   {
     vtkErrorMacro("Render needs a renderer and a volume.");

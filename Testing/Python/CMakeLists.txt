@@ -26,3 +26,4 @@ pbvr_add_python_test(SwapFromGPUMapper TestPythonSwapFromGPUMapper.py
   "${PBVR_DATA_DIR}" "${pbvr_python_temp_dir}")
 pbvr_add_python_test(Example TestPythonExample.py
   "${CMAKE_SOURCE_DIR}/Documentation/example.py" "${pbvr_python_temp_dir}")
+pbvr_add_python_test(ArraySelection TestPythonArraySelection.py)
