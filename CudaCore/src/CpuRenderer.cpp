@@ -79,7 +79,7 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   Status st = validate(r);
   if (st != Status::Ok)
     return st;
-  const Camera camera = makeCamera(r.indexToWorld, r.worldToClip, r.eyeWorld, r.parallel, r.volume.spacing);
+  const Camera camera = cameraOf(r);
   if (!finiteMatrix(camera.clipToIndex) || !finiteMatrix(camera.indexToClip) || !std::isfinite(camera.eye.x) ||
     !std::isfinite(camera.eye.y) || !std::isfinite(camera.eye.z))
     return Status::InvalidCamera;
@@ -91,13 +91,7 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
     return st;
   stats.brickBuildMs = stats.bricksRebuilt ? msSince(tb) : 0.0;
 
-  PredictionKey key;
-  key.isovalue = r.isovalue;
-  key.dataVersion = r.dataVersion;
-  key.indexToWorld = r.indexToWorld;
-  key.width = r.width;
-  key.height = r.height;
-  key.settings = r.settings;
+  const PredictionKey key = predictionKeyOf(r);
   const size_t n = size_t(r.width) * size_t(r.height);
   FramePlan plan;
   try

@@ -29,23 +29,6 @@ struct Scene
   }
 };
 
-PredictionKey keyOf(const FrameRequest& r)
-{
-  PredictionKey k;
-  k.isovalue = r.isovalue;
-  k.dataVersion = r.dataVersion;
-  k.indexToWorld = r.indexToWorld;
-  k.width = r.width;
-  k.height = r.height;
-  k.settings = r.settings;
-  return k;
-}
-
-Camera cameraOf(const FrameRequest& r)
-{
-  return makeCamera(r.indexToWorld, r.worldToClip, r.eyeWorld, r.parallel, r.volume.spacing);
-}
-
 } // namespace
 
 TEST(Prediction, ValuesEncodeTheFourStates)
@@ -156,13 +139,13 @@ TEST(Prediction, InvalidationResetsEveryPixelToNoInformation)
   for (const Change& c : changes)
   {
     PredictionBuffer pb;
-    FramePlan plan = pb.beginFrame(keyOf(base), cameraOf(base), false);
+    FramePlan plan = pb.beginFrame(predictionKeyOf(base), cameraOf(base), false);
     EXPECT_EQ(plan.invalidation, InvalidationReason::FirstFrame);
     std::fill(pb.write(), pb.write() + 48 * 48, 12.0f); // a frame of hits
     pb.endFrame();
     FrameRequest r = s.request(0.5);
     c.apply(r);
-    plan = pb.beginFrame(keyOf(r), cameraOf(r), false);
+    plan = pb.beginFrame(predictionKeyOf(r), cameraOf(r), false);
     EXPECT_EQ(plan.invalidation, c.reason) << c.what;
     EXPECT_EQ(plan.kind, FrameKind::FullInvalidated) << c.what;
     EXPECT_TRUE(plan.fullFrame);
@@ -171,12 +154,12 @@ TEST(Prediction, InvalidationResetsEveryPixelToNoInformation)
   }
   // An explicit request, too.
   PredictionBuffer pb;
-  pb.beginFrame(keyOf(base), cameraOf(base), false);
+  pb.beginFrame(predictionKeyOf(base), cameraOf(base), false);
   std::fill(pb.write(), pb.write() + 48 * 48, 12.0f);
   pb.endFrame();
   pb.invalidate();
   EXPECT_TRUE(std::all_of(pb.read(), pb.read() + 48 * 48, [](float v) { return v == kNoInfo; }));
-  EXPECT_EQ(pb.beginFrame(keyOf(base), cameraOf(s.request(0.5)), false).invalidation, InvalidationReason::Requested);
+  EXPECT_EQ(pb.beginFrame(predictionKeyOf(base), cameraOf(s.request(0.5)), false).invalidation, InvalidationReason::Requested);
 }
 
 TEST(Prediction, AFullFrameEveryAlphaFramesAndOnStillCameras)
@@ -190,7 +173,7 @@ TEST(Prediction, AFullFrameEveryAlphaFramesAndOnStillCameras)
     {
       FrameRequest r = s.request(0.5 * f);
       r.settings.fullRefreshInterval = alpha;
-      const FramePlan plan = pb.beginFrame(keyOf(r), cameraOf(r), false);
+      const FramePlan plan = pb.beginFrame(predictionKeyOf(r), cameraOf(r), false);
       pb.endFrame();
       // Frame 0 has no information; then one full frame in every alpha.
       const bool wantFull = f % alpha == 0;
@@ -204,21 +187,21 @@ TEST(Prediction, AFullFrameEveryAlphaFramesAndOnStillCameras)
   // A camera that did not move, or a still render, gets full traversal (4.2).
   PredictionBuffer pb;
   const FrameRequest r = s.request(0.0);
-  pb.beginFrame(keyOf(r), cameraOf(r), false);
+  pb.beginFrame(predictionKeyOf(r), cameraOf(r), false);
   pb.endFrame();
-  EXPECT_EQ(pb.beginFrame(keyOf(r), cameraOf(r), false).kind, FrameKind::FullStill);
+  EXPECT_EQ(pb.beginFrame(predictionKeyOf(r), cameraOf(r), false).kind, FrameKind::FullStill);
   pb.endFrame();
   const FrameRequest moved = s.request(1.0);
-  EXPECT_EQ(pb.beginFrame(keyOf(moved), cameraOf(moved), true).kind, FrameKind::FullStill);
+  EXPECT_EQ(pb.beginFrame(predictionKeyOf(moved), cameraOf(moved), true).kind, FrameKind::FullStill);
   pb.endFrame();
   // Prediction off: always full.
   FrameRequest off = s.request(2.0);
   off.settings.predictionEnabled = false;
-  pb.beginFrame(keyOf(off), cameraOf(off), false);
+  pb.beginFrame(predictionKeyOf(off), cameraOf(off), false);
   pb.endFrame();
   off = s.request(3.0);
   off.settings.predictionEnabled = false;
-  EXPECT_EQ(pb.beginFrame(keyOf(off), cameraOf(off), false).kind, FrameKind::FullDisabled);
+  EXPECT_EQ(pb.beginFrame(predictionKeyOf(off), cameraOf(off), false).kind, FrameKind::FullDisabled);
 }
 
 TEST(Prediction, ACameraJumpIsNotTrusted)
@@ -227,13 +210,13 @@ TEST(Prediction, ACameraJumpIsNotTrusted)
   PredictionBuffer pb;
   pb.maxPredictionAngleDeg = 10.0f;
   FrameRequest r = s.request(0.0);
-  pb.beginFrame(keyOf(r), cameraOf(r), false);
+  pb.beginFrame(predictionKeyOf(r), cameraOf(r), false);
   pb.endFrame();
   r = s.request(9.0);
-  EXPECT_EQ(pb.beginFrame(keyOf(r), cameraOf(r), false).kind, FrameKind::Predicted);
+  EXPECT_EQ(pb.beginFrame(predictionKeyOf(r), cameraOf(r), false).kind, FrameKind::Predicted);
   pb.endFrame();
   r = s.request(9.0 + 30.0);
-  const FramePlan plan = pb.beginFrame(keyOf(r), cameraOf(r), false);
+  const FramePlan plan = pb.beginFrame(predictionKeyOf(r), cameraOf(r), false);
   EXPECT_EQ(plan.invalidation, InvalidationReason::CameraJump);
   EXPECT_TRUE(plan.fullFrame);
 }

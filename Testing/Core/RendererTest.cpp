@@ -69,7 +69,7 @@ TEST(Renderer, HitsAndWindowDepthMatchTheAnalyticSphere)
     ASSERT_EQ(cpu.render(r, bricks, view, st), Status::Ok);
     FrameParams p;
     p.width = p.height = 64;
-    p.camera = makeCamera(r.indexToWorld, r.worldToClip, r.eyeWorld, r.parallel, r.volume.spacing);
+    p.camera = cameraOf(r);
     int compared = 0, disagree = 0;
     double maxErr = 0.0, maxErrAll = 0.0, maxWindow = 0.0;
     for (int y = 0; y < 64; ++y)

@@ -87,6 +87,25 @@ private:
   int threads_;
 };
 
+/// What of a request the prediction buffer's validity depends on.
+inline PredictionKey predictionKeyOf(const FrameRequest& r)
+{
+  PredictionKey k;
+  k.isovalue = r.isovalue;
+  k.dataVersion = r.dataVersion;
+  k.indexToWorld = r.indexToWorld;
+  k.width = r.width;
+  k.height = r.height;
+  k.settings = r.settings;
+  return k;
+}
+
+/// The index-space camera of a request.
+inline Camera cameraOf(const FrameRequest& r)
+{
+  return makeCamera(r.indexToWorld, r.worldToClip, r.eyeWorld, r.parallel, r.volume.spacing);
+}
+
 /// Shared host part of a frame: validates the request, brings bricks up to date, plans
 /// the frame with the view's prediction buffer and fills `params`.
 Status prepareFrame(const FrameRequest& request, VolumeBricks& bricks, View& view, FrameParams& params,
