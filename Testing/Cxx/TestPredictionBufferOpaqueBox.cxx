@@ -4,54 +4,20 @@
 // surface, hidden by it, and shows only beyond the sphere's silhouette. The scene is drawn
 // twice, the bar before the surface (as opaque geometry is) and after it, so that the
 // window depth the mapper writes (gl_FragDepth) is tested against geometry on both sides.
-#include "vtkPredictionBufferVolumeMapper.h"
+#include "pbvrImageTest.h"
 
-#include "vtkActor.h"
-#include "vtkCamera.h"
-#include "vtkColorTransferFunction.h"
-#include "vtkContourValues.h"
 #include "vtkCubeSource.h"
-#include "vtkFloatArray.h"
-#include "vtkImageData.h"
-#include "vtkNew.h"
-#include "vtkPolyDataMapper.h"
-#include "vtkProperty.h"
-#include "vtkRegressionTestImage.h"
-#include "vtkRenderWindow.h"
-#include "vtkRenderWindowInteractor.h"
-#include "vtkRenderer.h"
 #include "vtkUnsignedCharArray.h"
-#include "vtkVolume.h"
-#include "vtkVolumeProperty.h"
 
-#include <cmath>
 #include <cstdlib>
 #include <iostream>
 
 int TestPredictionBufferOpaqueBox(int argc, char* argv[])
 {
   // Distance to the centre: the isosurface at 20 is a sphere of radius 20 voxels.
-  vtkNew<vtkImageData> image;
-  image->SetDimensions(64, 64, 64);
-  image->AllocateScalars(VTK_FLOAT, 1);
-  auto* v = static_cast<float*>(image->GetScalarPointer());
-  for (int k = 0; k < 64; ++k)
-    for (int j = 0; j < 64; ++j)
-      for (int i = 0; i < 64; ++i)
-        *v++ = float(std::sqrt((i - 31.5) * (i - 31.5) + (j - 31.5) * (j - 31.5) + (k - 31.5) * (k - 31.5)));
-
-  vtkNew<vtkPredictionBufferVolumeMapper> mapper;
-  mapper->SetInputData(image);
-  vtkNew<vtkColorTransferFunction> colour;
-  colour->AddRGBPoint(20.0, 0.9, 0.6, 0.3);
-  vtkNew<vtkVolumeProperty> property;
-  property->SetColor(colour);
-  property->ShadeOn();
-  property->SetInterpolationTypeToLinear();
-  property->GetIsoSurfaceValues()->SetValue(0, 20.0);
-  vtkNew<vtkVolume> volume;
-  volume->SetMapper(mapper);
-  volume->SetProperty(property);
+  vtkSmartPointer<vtkImageData> image = pbvrImageTest::SphereField();
+  pbvrImageTest::IsoScene scene(20.0, 0.9, 0.6, 0.3);
+  scene.Mapper->SetInputData(image);
 
   // A 120 x 8 x 8 bar turned 60 degrees about y, so that its -x end comes toward the
   // camera (+z) and its +x end goes away from it. It crosses 12 voxels below the centre,
@@ -68,16 +34,10 @@ int TestPredictionBufferOpaqueBox(int argc, char* argv[])
   barActor->RotateY(60.0);
   barActor->GetProperty()->SetColor(0.3, 0.8, 0.4);
 
-  vtkNew<vtkRenderer> renderer;
-  renderer->AddVolume(volume);
+  vtkRenderer* renderer = scene.Renderer;
+  vtkRenderWindow* window = scene.Window;
   renderer->AddActor(barActor);
-  renderer->SetBackground(0.1, 0.1, 0.2);
-  vtkNew<vtkRenderWindow> window;
-  window->SetSize(300, 300);
   window->SetMultiSamples(0);
-  window->AddRenderer(renderer);
-  vtkNew<vtkRenderWindowInteractor> interactor;
-  interactor->SetRenderWindow(window);
   vtkCamera* camera = renderer->GetActiveCamera();
   renderer->ResetCamera();
   camera->Elevation(15);
@@ -127,8 +87,5 @@ int TestPredictionBufferOpaqueBox(int argc, char* argv[])
   // written as 0.99999 (the bar seen through it) scores 77, the image flipped 89. (The
   // depth written as 0 is not seen here, rays stop at the bar: the comparison above
   // catches it: 498 pixels differ.)
-  const int result = vtkRegressionTestImageThreshold(window, 5.0);
-  if (result == vtkRegressionTester::DO_INTERACTOR)
-    interactor->Start();
-  return !result;
+  return pbvrImageTest::CompareWithBaseline(argc, argv, window, 5.0);
 }

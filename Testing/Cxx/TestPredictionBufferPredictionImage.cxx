@@ -5,22 +5,11 @@
 // "No information" (red) cannot appear: a rendered frame classifies every pixel. The image
 // is drawn pixel for pixel in a second window, which is the one tested. It records what
 // sparse and local traversal find: a change to them changes it (and needs a new baseline).
-#include "vtkPredictionBufferVolumeMapper.h"
+#include "pbvrImageTest.h"
 
 #include "vtkActor2D.h"
-#include "vtkCamera.h"
-#include "vtkColorTransferFunction.h"
-#include "vtkContourValues.h"
-#include "vtkImageData.h"
 #include "vtkImageMapper.h"
-#include "vtkNew.h"
 #include "vtkPredictionBufferFrameStatistics.h"
-#include "vtkRegressionTestImage.h"
-#include "vtkRenderWindow.h"
-#include "vtkRenderWindowInteractor.h"
-#include "vtkRenderer.h"
-#include "vtkVolume.h"
-#include "vtkVolumeProperty.h"
 #include "vtkXMLImageDataReader.h"
 
 #include <cstdlib>
@@ -31,25 +20,13 @@ int TestPredictionBufferPredictionImage(int argc, char* argv[])
   vtkNew<vtkXMLImageDataReader> reader;
   reader->SetFileName(PBVR_DATA_DIR "/bucky/bucky.vti");
 
-  vtkNew<vtkPredictionBufferVolumeMapper> mapper;
-  mapper->SetInputConnection(reader->GetOutputPort());
-  vtkNew<vtkColorTransferFunction> colour;
-  colour->AddRGBPoint(80.0, 0.4, 0.7, 1.0);
-  vtkNew<vtkVolumeProperty> property;
-  property->SetColor(colour);
-  property->ShadeOn();
-  property->SetInterpolationTypeToLinear();
-  property->GetIsoSurfaceValues()->SetValue(0, 80.0);
-  vtkNew<vtkVolume> volume;
-  volume->SetMapper(mapper);
-  volume->SetProperty(property);
-
   // No interactor on this window: a frame is then still only when the camera stays put.
-  vtkNew<vtkRenderer> renderer;
-  renderer->AddVolume(volume);
-  vtkNew<vtkRenderWindow> window;
-  window->SetSize(300, 300);
-  window->AddRenderer(renderer);
+  pbvrImageTest::IsoScene scene(80.0, 0.4, 0.7, 1.0, false);
+  scene.Mapper->SetInputConnection(reader->GetOutputPort());
+  scene.Renderer->SetBackground(0.0, 0.0, 0.0); // VTK's default: this window is not tested
+  vtkPredictionBufferVolumeMapper* mapper = scene.Mapper;
+  vtkRenderer* renderer = scene.Renderer;
+  vtkRenderWindow* window = scene.Window;
   renderer->ResetCamera();
   renderer->GetActiveCamera()->Elevation(20);
   renderer->GetActiveCamera()->OrthogonalizeViewUp();
@@ -98,8 +75,5 @@ int TestPredictionBufferPredictionImage(int argc, char* argv[])
   // the buffer itself, drawn pixel for pixel, the same on any OpenGL, so 0.05 passes no
   // pixel beyond that. Calibrated: one predicted frame fewer scores 60, the image flipped
   // 892.
-  const int result = vtkRegressionTestImageThreshold(imageWindow, 0.05);
-  if (result == vtkRegressionTester::DO_INTERACTOR)
-    interactor->Start();
-  return !result;
+  return pbvrImageTest::CompareWithBaseline(argc, argv, imageWindow, 0.05);
 }

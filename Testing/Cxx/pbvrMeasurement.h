@@ -4,11 +4,9 @@
 #ifndef pbvrMeasurement_h
 #define pbvrMeasurement_h
 
-#include "vtkPredictionBufferVolumeMapper.h"
+#include "pbvrImageTest.h"
 
 #include "vtkCamera.h"
-#include "vtkColorTransferFunction.h"
-#include "vtkContourValues.h"
 #include "vtkImageData.h"
 #include "vtkMath.h"
 #include "vtkMatrix4x4.h"
@@ -18,8 +16,6 @@
 #include "vtkRenderer.h"
 #include "vtkSmartPointer.h"
 #include "vtkUnsignedCharArray.h"
-#include "vtkVolume.h"
-#include "vtkVolumeProperty.h"
 #include "vtkXMLImageDataReader.h"
 #include "vtksys/SystemTools.hxx"
 
@@ -60,25 +56,15 @@ inline double MinimumSpacing(vtkImageData* image)
 
 /// One isosurface volume in a renderer of its own window: no interactor, so frames with
 /// camera motion are predicted.
-struct IsoScene
+struct IsoScene : pbvrImageTest::IsoVolume
 {
-  vtkNew<vtkPredictionBufferVolumeMapper> Mapper;
-  vtkNew<vtkColorTransferFunction> Colour;
-  vtkNew<vtkVolumeProperty> Property;
-  vtkNew<vtkVolume> Volume;
   vtkNew<vtkRenderer> Renderer;
   vtkNew<vtkRenderWindow> Window;
 
   IsoScene(vtkImageData* image, double isovalue, int width = 256, int height = 256)
+    : pbvrImageTest::IsoVolume(isovalue, 0.9, 0.75, 0.6)
   {
     this->Mapper->SetInputData(image);
-    this->Colour->AddRGBPoint(isovalue, 0.9, 0.75, 0.6);
-    this->Property->SetColor(this->Colour);
-    this->Property->ShadeOn();
-    this->Property->SetInterpolationTypeToLinear();
-    this->Property->GetIsoSurfaceValues()->SetValue(0, isovalue);
-    this->Volume->SetMapper(this->Mapper);
-    this->Volume->SetProperty(this->Property);
     this->Renderer->AddVolume(this->Volume);
     this->Renderer->SetBackground(0.1, 0.1, 0.2);
     this->Window->SetSize(width, height);
