@@ -360,10 +360,32 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   Internals::ViewState& vs = in.views[ren];
   in.lastRenderer = ren;
   vs.view.prediction.maxPredictionAngleDeg = float(this->MaximumPredictionAngle);
-  // Stop rays at the opaque geometry already drawn (volumes render after it).
-  vs.opaqueDepth.resize(size_t(width) * size_t(height));
-  if (win->GetZbufferData(x0, y0, x0 + width - 1, y0 + height - 1, vs.opaqueDepth.data()))
-    req.opaqueDepth = vs.opaqueDepth.data();
+  // Stop rays at the opaque geometry already drawn (volumes render after it). The depth
+  // is read from the framebuffer being drawn into (vtkRenderWindow::GetZbufferData reads
+  // the last finished frame). A multisampled framebuffer cannot be read directly; there
+  // the rays run on and the depth test alone hides what opaque geometry covers (the same
+  // image, more work).
+  {
+    GLint drawFramebuffer = 0, samples = 0;
+    while (glGetError() != GL_NO_ERROR)
+    {
+      // Flags left by earlier GL calls would be taken for the read's.
+    }
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &drawFramebuffer);
+    glGetIntegerv(GL_SAMPLES, &samples);
+    if (samples <= 1)
+    {
+      vs.opaqueDepth.resize(size_t(width) * size_t(height));
+      vtkOpenGLState* ostate = win->GetState();
+      ostate->PushReadFramebufferBinding();
+      ostate->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, GLuint(drawFramebuffer));
+      glPixelStorei(GL_PACK_ALIGNMENT, 1);
+      glReadPixels(x0, y0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, vs.opaqueDepth.data());
+      ostate->PopReadFramebufferBinding();
+      if (glGetError() == GL_NO_ERROR)
+        req.opaqueDepth = vs.opaqueDepth.data();
+    }
+  }
 
   in.cpu.setThreads(this->NumberOfThreads);
   pbvr::FrameStatistics fs;

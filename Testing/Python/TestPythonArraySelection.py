@@ -70,6 +70,33 @@ class Scene:
 
 
 class TestArraySelection(unittest.TestCase):
+    def test_rays_stop_at_opaque_geometry(self):
+        # An opaque plane between the camera and the sphere: no ray may reach the
+        # surface, and none reads a cell. Single-sample window: a multisampled framebuffer
+        # cannot be read mid-frame, and there only the depth test hides the surface.
+        from vtkmodules.vtkFiltersSources import vtkPlaneSource
+        from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
+        s = Scene()
+        s.window.SetMultiSamples(0)
+        image = distance_image()
+        image.GetPointData().SetActiveScalars("large")
+        s.mapper.SetInputData(image)
+        free = s.hits()
+        self.assertGreater(free, 1000)
+        plane = vtkPlaneSource()
+        plane.SetOrigin(-100, -100, 100)
+        plane.SetPoint1(150, -100, 100)
+        plane.SetPoint2(-100, 150, 100)
+        wall = vtkActor()
+        mapper = vtkPolyDataMapper()
+        mapper.SetInputConnection(plane.GetOutputPort())
+        wall.SetMapper(mapper)
+        s.renderer.AddActor(wall)
+        self.assertEqual(s.hits(), 0)
+        self.assertEqual(s.mapper.GetLastFrameStatistics().GetCells(), 0)
+        wall.SetPosition(0, 0, -400)  # behind the far plane: out of the picture again
+        self.assertEqual(s.hits(), free)
+
     def test_select_scalar_array_by_name(self):
         s = Scene()
         s.mapper.SetInputData(distance_image())
