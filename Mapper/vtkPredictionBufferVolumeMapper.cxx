@@ -120,6 +120,9 @@ struct vtkPredictionBufferVolumeMapper::Internals
     vtkSmartPointer<vtkTextureObject> colour, depth;
     std::unique_ptr<vtkOpenGLQuadHelper> quad;
     int width = 0, height = 0;
+    // Single-sample depth buffer that a multisampled framebuffer's depth is resolved into.
+    GLuint resolveFramebuffer = 0, resolveDepth = 0;
+    GLint resolveFormat = 0, resolveWidth = 0, resolveHeight = 0;
   };
 
   pbvr::CpuRenderer cpu;
@@ -136,11 +139,96 @@ struct vtkPredictionBufferVolumeMapper::Internals
     return it == this->views.end() ? nullptr : &it->second;
   }
 
+  // Reads the depth of [x0, x0 + w) x [y0, y0 + h) of the framebuffer being drawn into.
+  // vtkRenderWindow::GetZbufferData cannot be used: it reads the last finished frame. A
+  // multisampled framebuffer cannot be read directly: its depth is first resolved (blit)
+  // into a single-sample buffer of the same format.
+  bool readOpaqueDepth(vtkOpenGLRenderWindow* win, ViewState& vs, int x0, int y0, int w, int h)
+  {
+    vtkOpenGLState* state = win->GetState();
+    while (glGetError() != GL_NO_ERROR)
+    {
+      // Flags left by earlier GL calls would be taken for ours.
+    }
+    GLint draw = 0, samples = 0;
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &draw);
+    glGetIntegerv(GL_SAMPLES, &samples);
+    state->PushFramebufferBindings();
+    GLuint source = GLuint(draw);
+    if (samples > 1)
+    {
+      GLint type = 0, name = 0, format = 0;
+      glGetFramebufferAttachmentParameteriv(
+        GL_DRAW_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_FRAMEBUFFER_ATTACHMENT_OBJECT_TYPE, &type);
+      glGetFramebufferAttachmentParameteriv(
+        GL_DRAW_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_FRAMEBUFFER_ATTACHMENT_OBJECT_NAME, &name);
+      if (type == GL_RENDERBUFFER)
+      {
+        GLint previous = 0;
+        glGetIntegerv(GL_RENDERBUFFER_BINDING, &previous);
+        glBindRenderbuffer(GL_RENDERBUFFER, GLuint(name));
+        glGetRenderbufferParameteriv(GL_RENDERBUFFER, GL_RENDERBUFFER_INTERNAL_FORMAT, &format);
+        glBindRenderbuffer(GL_RENDERBUFFER, GLuint(previous));
+      }
+      else if (type == GL_TEXTURE)
+      {
+        GLint previous = 0;
+        glGetIntegerv(GL_TEXTURE_BINDING_2D_MULTISAMPLE, &previous);
+        glBindTexture(GL_TEXTURE_2D_MULTISAMPLE, GLuint(name));
+        glGetTexLevelParameteriv(GL_TEXTURE_2D_MULTISAMPLE, 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
+        glBindTexture(GL_TEXTURE_2D_MULTISAMPLE, GLuint(previous));
+      }
+      if (format == 0)
+      {
+        state->PopFramebufferBindings();
+        return false;
+      }
+      // A resolving blit needs equal rectangles: the buffer spans the window up to the viewport.
+      const GLint W = x0 + w, H = y0 + h;
+      if (!vs.resolveFramebuffer || vs.resolveFormat != format || vs.resolveWidth != W || vs.resolveHeight != H)
+      {
+        if (!vs.resolveFramebuffer)
+        {
+          glGenFramebuffers(1, &vs.resolveFramebuffer);
+          glGenRenderbuffers(1, &vs.resolveDepth);
+        }
+        GLint previous = 0;
+        glGetIntegerv(GL_RENDERBUFFER_BINDING, &previous);
+        glBindRenderbuffer(GL_RENDERBUFFER, vs.resolveDepth);
+        glRenderbufferStorage(GL_RENDERBUFFER, GLenum(format), W, H);
+        glBindRenderbuffer(GL_RENDERBUFFER, GLuint(previous));
+        state->vtkglBindFramebuffer(GL_DRAW_FRAMEBUFFER, vs.resolveFramebuffer);
+        glFramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, vs.resolveDepth);
+        vs.resolveFormat = format;
+        vs.resolveWidth = W;
+        vs.resolveHeight = H;
+      }
+      state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, GLuint(draw));
+      state->vtkglBindFramebuffer(GL_DRAW_FRAMEBUFFER, vs.resolveFramebuffer);
+      state->vtkglBlitFramebuffer(x0, y0, W, H, x0, y0, W, H, GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+      source = vs.resolveFramebuffer;
+    }
+    state->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, source);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(x0, y0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, vs.opaqueDepth.data());
+    state->PopFramebufferBindings();
+    return glGetError() == GL_NO_ERROR;
+  }
+
   void releaseGL(vtkWindow* w)
   {
+    if (auto* gl = vtkOpenGLRenderWindow::SafeDownCast(w))
+      gl->MakeCurrent();
     for (auto& kv : this->views)
     {
       ViewState& v = kv.second;
+      if (v.resolveFramebuffer)
+      {
+        glDeleteFramebuffers(1, &v.resolveFramebuffer);
+        glDeleteRenderbuffers(1, &v.resolveDepth);
+        v.resolveFramebuffer = v.resolveDepth = 0;
+        v.resolveFormat = 0;
+      }
       if (v.colour)
         v.colour->ReleaseGraphicsResources(w);
       if (v.depth)
@@ -360,32 +448,10 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   Internals::ViewState& vs = in.views[ren];
   in.lastRenderer = ren;
   vs.view.prediction.maxPredictionAngleDeg = float(this->MaximumPredictionAngle);
-  // Stop rays at the opaque geometry already drawn (volumes render after it). The depth
-  // is read from the framebuffer being drawn into (vtkRenderWindow::GetZbufferData reads
-  // the last finished frame). A multisampled framebuffer cannot be read directly; there
-  // the rays run on and the depth test alone hides what opaque geometry covers (the same
-  // image, more work).
-  {
-    GLint drawFramebuffer = 0, samples = 0;
-    while (glGetError() != GL_NO_ERROR)
-    {
-      // Flags left by earlier GL calls would be taken for the read's.
-    }
-    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &drawFramebuffer);
-    glGetIntegerv(GL_SAMPLES, &samples);
-    if (samples <= 1)
-    {
-      vs.opaqueDepth.resize(size_t(width) * size_t(height));
-      vtkOpenGLState* ostate = win->GetState();
-      ostate->PushReadFramebufferBinding();
-      ostate->vtkglBindFramebuffer(GL_READ_FRAMEBUFFER, GLuint(drawFramebuffer));
-      glPixelStorei(GL_PACK_ALIGNMENT, 1);
-      glReadPixels(x0, y0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, vs.opaqueDepth.data());
-      ostate->PopReadFramebufferBinding();
-      if (glGetError() == GL_NO_ERROR)
-        req.opaqueDepth = vs.opaqueDepth.data();
-    }
-  }
+  // Stop rays at the opaque geometry already drawn (volumes render after it).
+  vs.opaqueDepth.resize(size_t(width) * size_t(height));
+  if (in.readOpaqueDepth(win, vs, x0, y0, width, height))
+    req.opaqueDepth = vs.opaqueDepth.data();
 
   in.cpu.setThreads(this->NumberOfThreads);
   pbvr::FrameStatistics fs;

@@ -72,12 +72,17 @@ class Scene:
 class TestArraySelection(unittest.TestCase):
     def test_rays_stop_at_opaque_geometry(self):
         # An opaque plane between the camera and the sphere: no ray may reach the
-        # surface, and none reads a cell. Single-sample window: a multisampled framebuffer
-        # cannot be read mid-frame, and there only the depth test hides the surface.
+        # surface, and none reads a cell; in a single-sample window and in VTK's default
+        # multisampled one (whose depth the mapper resolves before reading it).
+        for samples in (0, 4):
+            with self.subTest(samples=samples):
+                self.opaque_plane_stops_rays(samples)
+
+    def opaque_plane_stops_rays(self, samples):
         from vtkmodules.vtkFiltersSources import vtkPlaneSource
         from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
         s = Scene()
-        s.window.SetMultiSamples(0)
+        s.window.SetMultiSamples(samples)
         image = distance_image()
         image.GetPointData().SetActiveScalars("large")
         s.mapper.SetInputData(image)
