@@ -101,6 +101,19 @@ void report(const char* name, int order, const Convergence& c, double maxOrder, 
   ::testing::Test::RecordProperty(key + "_fitted_rms", std::to_string(rmsOrder));
 }
 
+// The fitted orders of the max and RMS errors lie in [1.8, 2.2] for O(h^2) and [3.6, 4.4]
+// for O(h^4).
+void expectOrder(const char* what, int order, const Convergence& c)
+{
+  const double pMax = fittedOrder(c.h, c.maxErr), pRms = fittedOrder(c.h, c.rmsErr);
+  report(what, order, c, pMax, pRms);
+  const double lo = order == 2 ? 1.8 : 3.6, hi = order == 2 ? 2.2 : 4.4;
+  EXPECT_GE(pMax, lo) << what << " order " << order;
+  EXPECT_LE(pMax, hi) << what << " order " << order;
+  EXPECT_GE(pRms, lo) << what << " order " << order;
+  EXPECT_LE(pRms, hi) << what << " order " << order;
+}
+
 } // namespace
 
 // Isotropic spacing h = 0.25, 0.125, 0.0625 over [0, 4]^3 (k h <= 0.5 for k = 2). The
@@ -110,14 +123,7 @@ TEST(Normals, ConvergenceOrderIsotropic)
 {
   for (int order : { 2, 4 })
   {
-    const Convergence c = measure(order, glm::ivec3(16), glm::dvec3(0.25));
-    const double pMax = fittedOrder(c.h, c.maxErr), pRms = fittedOrder(c.h, c.rmsErr);
-    report("isotropic", order, c, pMax, pRms);
-    const double lo = order == 2 ? 1.8 : 3.6, hi = order == 2 ? 2.2 : 4.4;
-    EXPECT_GE(pMax, lo);
-    EXPECT_LE(pMax, hi);
-    EXPECT_GE(pRms, lo);
-    EXPECT_LE(pRms, hi);
+    expectOrder("isotropic", order, measure(order, glm::ivec3(16), glm::dvec3(0.25)));
   }
 }
 
@@ -129,14 +135,7 @@ TEST(Normals, ConvergenceOrderAnisotropic)
   for (int order : { 2, 4 })
   {
     // Physical box [0, 4] x [0, 4] x [0, 4]: 16, 8 and 32 coarse cells.
-    const Convergence c = measure(order, glm::ivec3(16, 8, 32), glm::dvec3(0.25, 0.5, 0.125));
-    const double pMax = fittedOrder(c.h, c.maxErr), pRms = fittedOrder(c.h, c.rmsErr);
-    report("anisotropic", order, c, pMax, pRms);
-    const double lo = order == 2 ? 1.8 : 3.6, hi = order == 2 ? 2.2 : 4.4;
-    EXPECT_GE(pMax, lo);
-    EXPECT_LE(pMax, hi);
-    EXPECT_GE(pRms, lo);
-    EXPECT_LE(pRms, hi);
+    expectOrder("anisotropic", order, measure(order, glm::ivec3(16, 8, 32), glm::dvec3(0.25, 0.5, 0.125)));
   }
 }
 
