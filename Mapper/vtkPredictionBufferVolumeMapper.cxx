@@ -430,6 +430,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   req.settings.brickSize = this->BrickSize;
   req.settings.refinementIterations = this->RefinementIterations;
   req.settings.normalOrder = this->NormalOrder;
+  req.settings.sparseOnly = this->SparseOnly;
   req.settings.intersectionMode =
     this->IntersectionMode == EXACT ? pbvr::IntersectionMode::Exact : pbvr::IntersectionMode::Linear;
   req.volume = desc;
@@ -592,6 +593,7 @@ void vtkPredictionBufferVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   this->Superclass::PrintSelf(os, indent);
   os << indent << "PredictionEnabled: " << this->PredictionEnabled << "\n";
   os << indent << "FullRefreshInterval: " << this->FullRefreshInterval << "\n";
+  os << indent << "SparseOnly: " << this->SparseOnly << "\n";
   os << indent << "KappaMin: " << this->KappaMin << "\n";
   os << indent << "KappaMax: " << this->KappaMax << "\n";
   os << indent << "BrickSize: " << this->BrickSize << "\n";

@@ -63,6 +63,15 @@ public:
   ///@}
 
   ///@{
+  /// Sparse traversal (steps of 1/kappa voxels, then refinement) for every ray instead
+  /// of full traversal, with or without prediction (default off). Faster than full
+  /// traversal, but it can step over thin or grazed surfaces: a baseline, not exact.
+  vtkSetMacro(SparseOnly, bool);
+  vtkGetMacro(SparseOnly, bool);
+  vtkBooleanMacro(SparseOnly, bool);
+  ///@}
+
+  ///@{
   /// alpha: one frame in this many is rendered by full traversal, repairing surfaces
   /// that local traversal cannot see (default 10; 1 = always full).
   vtkSetClampMacro(FullRefreshInterval, int, 1, VTK_INT_MAX);
@@ -160,6 +169,7 @@ protected:
   ~vtkPredictionBufferVolumeMapper() override;
 
   bool PredictionEnabled = true;
+  bool SparseOnly = false;
   int FullRefreshInterval = 10;
   double KappaMin = 0.1;
   double KappaMax = 0.3;

@@ -25,6 +25,9 @@ struct TraversalSettings
   int refinementIterations = 5; ///< bisection iterations after a sparse/local bracket
   int normalOrder = 2;          ///< 2 or 4: O(h^2) or O(h^4) central differences
   IntersectionMode intersectionMode = IntersectionMode::Linear;
+  /// Sparse traversal for every ray that needs a search (no full traversal, no local):
+  /// the benchmark's "sparse-only" mode, the paper's fast but lossy baseline.
+  bool sparseOnly = false;
 };
 
 /// The camera as the per-pixel code needs it, in index space (see makeCamera).
@@ -138,6 +141,8 @@ PBVR_HOSTDEV PixelResult renderPixel(
   const float predicted = p.fullFrame || !out.predictionIn ? kNoInfo : out.predictionIn[i];
   PixelResult res;
   res.kind = chooseTraversal(predictionState(predicted), !pr.span.empty(), p.fullFrame);
+  if (p.settings.sparseOnly && res.kind != TraversalKind::None)
+    res.kind = TraversalKind::Sparse;
 
   const Real iso = Real(p.isovalue);
   const TraversalSettings& s = p.settings;
