@@ -63,6 +63,10 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
 vtk_module_python_default_destination(PBVR_PYTHON_DESTINATION)
 set(PBVR_PYTHONPATH "${CMAKE_BINARY_DIR}/${PBVR_PYTHON_DESTINATION}")
 file(WRITE "${CMAKE_BINARY_DIR}/pbvr-pythonpath.txt" "${PBVR_PYTHONPATH}\n")
+# Where Plugin/ builds the ParaView plugin (PV_PLUGIN_PATH for Testing/ParaView and the
+# pbvr script's pvbatch/paraview commands).
+set(PBVR_PLUGIN_DIR "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/paraview-plugins/PredictionBufferIsosurface")
+file(WRITE "${CMAKE_BINARY_DIR}/pbvr-plugin-path.txt" "${PBVR_PLUGIN_DIR}\n")
 vtk_module_scan(
   MODULE_FILES "${CMAKE_SOURCE_DIR}/Mapper/vtk.module"
   REQUEST_MODULES PBVR::Mapper
@@ -87,6 +91,9 @@ vtk_module_wrap_python(
   INSTALL_HEADERS OFF
   INSTALL_EXPORT PBVRPython)
 configure_file(Mapper/Python/__init__.py "${CMAKE_BINARY_DIR}/${PBVR_PYTHON_DESTINATION}/pbvr/__init__.py" COPYONLY)
+
+# The ParaView plugin, after the mapper module it links (see Plugin/CMakeLists.txt).
+add_subdirectory(Plugin)
 
 # Baselines are plain files in the tree (no content links), so no remote store is used;
 # ExternalData only requires that one be named.

@@ -17,14 +17,25 @@ target_link_libraries(pbvr_cpu PUBLIC pbvr_core TBB::tbb)
 set_target_properties(pbvr_cpu PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(pbvr_cpu PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
 
-# Installed with the mapper module, which links the CPU backend.
-install(TARGETS pbvr_core pbvr_cpu EXPORT PBVR)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-
+# The CUDA backend (pbvr::cuda, pbvr/CudaRenderer.h). Its header is plain C++, so the
+# mapper and the tests link this library in every build: with CUDA it is the renderer
+# (and the proof that the whole core compiles for the device), without it a stub that
+# answers "not built".
 if(PBVR_HAVE_CUDA)
-  # Proof that the core compiles for the device; the CUDA backend grows from here.
-  add_library(pbvr_cuda_check OBJECT src/CoreCompileCheck.cu)
-  target_link_libraries(pbvr_cuda_check PRIVATE pbvr_core)
-  target_compile_options(pbvr_cuda_check PRIVATE
+  find_package(CUDAToolkit REQUIRED)
+  add_library(pbvr_cuda src/CudaRenderer.cu)
+  target_link_libraries(pbvr_cuda PUBLIC pbvr_cpu PRIVATE CUDA::cudart)
+  # 20012: GLM's defaulted constructors carry host/device annotations nvcc ignores.
+  target_compile_options(pbvr_cuda PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:-diag-suppress=20012 --expt-relaxed-constexpr>)
+else()
+  add_library(pbvr_cuda src/CudaRendererStub.cpp)
+  target_link_libraries(pbvr_cuda PUBLIC pbvr_cpu)
+  target_compile_options(pbvr_cuda PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
 endif()
+add_library(pbvr::cuda ALIAS pbvr_cuda)
+set_target_properties(pbvr_cuda PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Installed with the mapper module, which links the CPU and CUDA backends.
+install(TARGETS pbvr_core pbvr_cpu pbvr_cuda EXPORT PBVR)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

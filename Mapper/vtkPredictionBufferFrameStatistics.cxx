@@ -29,12 +29,18 @@ void vtkPredictionBufferFrameStatistics::SetValues(vtkTypeInt64 none, vtkTypeInt
   this->Modified();
 }
 
+void vtkPredictionBufferFrameStatistics::SetBackendReason(const char* reason)
+{
+  this->BackendReason = reason ? reason : "none";
+  this->Modified();
+}
+
 void vtkPredictionBufferFrameStatistics::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
   os << indent << "FrameKind: " << this->FrameKind << "\n";
   os << indent << "InvalidationReason: " << this->InvalidationReason << "\n";
-  os << indent << "Backend: " << this->Backend << "\n";
+  os << indent << "Backend: " << this->Backend << " (" << this->BackendReason << ")\n";
   os << indent << "Pixels (none/full/sparse/local): " << this->PixelsNone << " / " << this->PixelsFull << " / "
      << this->PixelsSparse << " / " << this->PixelsLocal << "\n";
   os << indent << "Hits: " << this->Hits << "\n";

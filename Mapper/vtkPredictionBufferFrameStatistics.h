@@ -56,12 +56,18 @@ public:
   const char* GetInvalidationReason() const { return this->InvalidationReason.c_str(); }
   /// The backend that rendered the frame ("cpu" or "cuda").
   const char* GetBackend() const { return this->Backend.c_str(); }
+  /// Why that backend: "requested", "auto: CUDA device NVIDIA H100 ...", "auto: no CUDA
+  /// device (...)", "auto: not built: ...", or, when CUDA was requested and could not
+  /// render, "cuda requested, <why>: CPU fallback".
+  const char* GetBackendReason() const { return this->BackendReason.c_str(); }
 
   /// Filled by the mapper (not for users).
   void SetValues(vtkTypeInt64 none, vtkTypeInt64 full, vtkTypeInt64 sparse, vtkTypeInt64 local, vtkTypeInt64 hits,
     vtkTypeInt64 samples, vtkTypeInt64 cells, vtkTypeInt64 bricksSkipped, double frameMs, double traversalMs,
     double brickMs, vtkTypeInt64 bytes, vtkTypeInt64 frameIndex, bool predicted, const char* kind,
     const char* reason, const char* backend);
+  /// Filled by the mapper (not for users).
+  void SetBackendReason(const char* reason);
 
 protected:
   vtkPredictionBufferFrameStatistics() = default;
@@ -84,6 +90,7 @@ protected:
   std::string FrameKind = "none";
   std::string InvalidationReason = "none";
   std::string Backend = "none";
+  std::string BackendReason = "none";
 
 private:
   vtkPredictionBufferFrameStatistics(const vtkPredictionBufferFrameStatistics&) = delete;

@@ -6,6 +6,7 @@
 #include "vtkColorTransferFunction.h"
 #include "vtkContourValues.h"
 #include "vtkDataArray.h"
+#include "vtkDataSetAttributes.h"
 #include "vtkImageData.h"
 #include "vtkLight.h"
 #include "vtkLightCollection.h"
@@ -29,6 +30,7 @@
 #include "vtkVolumeProperty.h"
 #include "vtk_glew.h"
 
+#include "pbvr/CudaRenderer.h"
 #include "pbvr/Renderer.h"
 
 #include <ImfChannelList.h>
@@ -41,6 +43,8 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <string>
 #include <vector>
 
 vtkStandardNewMacro(vtkPredictionBufferVolumeMapper);
@@ -110,6 +114,45 @@ void colourPrediction(const float* d, int n, unsigned char* rgb)
 
 } // namespace
 
+namespace
+{
+// The region of a piece outside its ghost cells, in the piece's index space (points
+// counted from its extent minimum): [lo, hi] per axis. A parallel pipeline asked for
+// ghost levels adds the neighbouring pieces' boundary cells as layers of duplicate cells
+// at the piece's faces; the layers are walked from the centre cell (a few hundred
+// lookups, not one per cell). False when there are no ghost cells, or when the centre
+// cell is one (not that layout: everything is drawn).
+bool nonGhostRegion(vtkImageData* input, glm::vec3& lo, glm::vec3& hi)
+{
+  vtkUnsignedCharArray* ghosts = input->GetCellGhostArray();
+  if (!ghosts || !input->HasAnyGhostCells())
+    return false;
+  const int* dims = input->GetDimensions();
+  const int cd[3] = { std::max(dims[0] - 1, 1), std::max(dims[1] - 1, 1), std::max(dims[2] - 1, 1) };
+  if (ghosts->GetNumberOfTuples() < vtkIdType(cd[0]) * cd[1] * cd[2])
+    return false;
+  auto isGhost = [&](const int c[3]) {
+    return (ghosts->GetValue(c[0] + vtkIdType(cd[0]) * (c[1] + vtkIdType(cd[1]) * c[2])) &
+             vtkDataSetAttributes::DUPLICATECELL) != 0;
+  };
+  const int centre[3] = { cd[0] / 2, cd[1] / 2, cd[2] / 2 };
+  if (isGhost(centre))
+    return false;
+  for (int a = 0; a < 3; ++a)
+  {
+    int c[3] = { centre[0], centre[1], centre[2] };
+    int first = centre[a], last = centre[a];
+    for (c[a] = first - 1; c[a] >= 0 && !isGhost(c); --c[a])
+      first = c[a];
+    for (c[a] = last + 1; c[a] < cd[a] && !isGhost(c); ++c[a])
+      last = c[a];
+    lo[a] = float(first);
+    hi[a] = float(last + 1);
+  }
+  return true;
+}
+} // namespace
+
 struct vtkPredictionBufferVolumeMapper::Internals
 {
   // What one view (renderer) keeps between frames.
@@ -126,12 +169,16 @@ struct vtkPredictionBufferVolumeMapper::Internals
   };
 
   pbvr::CpuRenderer cpu;
+  // The CUDA backend, created the first time a frame may use it; cudaWhy says why not
+  // (or names the device).
+  std::unique_ptr<pbvr::CudaRenderer> cuda;
+  bool cudaProbed = false;
+  std::string cudaWhy;
   pbvr::VolumeBricks bricks;
   std::map<vtkRenderer*, ViewState> views;
   vtkRenderer* lastRenderer = nullptr;
   vtkNew<vtkPredictionBufferFrameStatistics> stats;
   vtkNew<vtkImageData> predictionImage;
-  bool backendLogged = false;
 
   ViewState* find(vtkRenderer* ren)
   {
@@ -272,6 +319,23 @@ void vtkPredictionBufferVolumeMapper::InvalidatePrediction()
     kv.second.view.prediction.invalidate();
 }
 
+void vtkPredictionBufferVolumeMapper::SetCudaBlockSize(int x, int y)
+{
+  x = std::min(std::max(x, 1), 32);
+  y = std::min(std::max(y, 1), 32);
+  if (x != this->CudaBlockSize[0] || y != this->CudaBlockSize[1])
+  {
+    this->CudaBlockSize[0] = x;
+    this->CudaBlockSize[1] = y;
+    this->Modified();
+  }
+}
+
+bool vtkPredictionBufferVolumeMapper::IsCUDAAvailable()
+{
+  return pbvr::cudaDeviceAvailable();
+}
+
 void vtkPredictionBufferVolumeMapper::ReleaseGraphicsResources(vtkWindow* window)
 {
   this->Impl->releaseGL(window);
@@ -284,6 +348,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   Internals& in = *this->Impl;
   // Until this frame is rendered the statistics say so: a frame refused below is blank.
   in.stats->SetValues(0, 0, 0, 0, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0, 0, false, "not rendered", "none", in.cpu.name());
+  in.stats->SetBackendReason("not rendered");
   if (!ren || !vol)
   {
     vtkErrorMacro("Render needs a renderer and a volume.");
@@ -333,9 +398,16 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     vtkErrorMacro("The input's extent is empty or larger than its scalar array.");
     return;
   }
-  // Component 0 of an interleaved array is a strided view: no copy.
+  // One component of an interleaved array is a strided view: no copy.
   const int64_t nc = scalars->GetNumberOfComponents();
-  desc.data = scalars->GetVoidPointer(0);
+  if (this->ScalarComponent >= nc)
+  {
+    vtkErrorMacro("ScalarComponent is " << this->ScalarComponent << " but the scalar array '"
+                                        << (scalars->GetName() ? scalars->GetName() : "") << "' has " << nc
+                                        << " component(s).");
+    return;
+  }
+  desc.data = scalars->GetVoidPointer(this->ScalarComponent);
   desc.strides = { nc, nc * desc.dims.x, nc * desc.dims.x * int64_t(desc.dims.y) };
   const double* sp = input->GetSpacing();
   desc.spacing = glm::vec3(float(sp[0]), float(sp[1]), float(sp[2]));
@@ -436,14 +508,54 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   req.volume = desc;
   req.dataVersion = std::max(input->GetMTime(), scalars->GetMTime());
   vtkRenderWindowInteractor* iren = win->GetInteractor();
-  req.still = iren && win->GetDesiredUpdateRate() <= iren->GetStillUpdateRate();
+  const double stillRate = this->StillUpdateRate >= 0.0 ? this->StillUpdateRate
+    : iren                                              ? iren->GetStillUpdateRate()
+                                                        : -1.0;
+  req.still = stillRate >= 0.0 && win->GetDesiredUpdateRate() <= stillRate;
 
-  if (this->Backend == CUDA)
-    vtkErrorMacro("The CUDA backend was requested but this build has none; rendering this frame on the CPU.");
-  else if (!in.backendLogged)
+  // --- Backend: AUTO takes CUDA where the build has it and a device exists.
+  pbvr::Renderer* backend = &in.cpu;
+  std::string backendReason = "requested";
+  if (this->Backend != CPU)
   {
-    vtkLog(INFO, "vtkPredictionBufferVolumeMapper: CPU backend (this build has no CUDA backend).");
-    in.backendLogged = true;
+    if (!in.cudaProbed)
+    {
+      in.cuda = pbvr::CudaRenderer::create(&in.cudaWhy);
+      in.cudaProbed = true;
+    }
+    const char* how = this->Backend == AUTO ? "auto: " : "requested: ";
+    if (in.cuda)
+    {
+      backend = in.cuda.get();
+      backendReason = how + ("CUDA device " + in.cudaWhy);
+    }
+    else if (this->Backend == CUDA)
+    {
+      vtkErrorMacro("The CUDA backend was requested but cannot run: " << in.cudaWhy
+                                                                      << "; rendering this frame on the CPU.");
+      backendReason = "cuda requested, " + in.cudaWhy + ": CPU fallback";
+    }
+    else
+      backendReason = how + in.cudaWhy;
+  }
+  if (in.cuda)
+  {
+    in.cuda->blockWidth = this->CudaBlockSize[0];
+    in.cuda->blockHeight = this->CudaBlockSize[1];
+  }
+  // One informational line the first time in the process, and again only when the
+  // choice changes (many mappers, as in ParaView, do not repeat it).
+  const std::string backendLine = std::string(backend->name()) + " backend (" + backendReason + ")";
+  if (this->Backend != CUDA || backend != &in.cpu)
+  {
+    static std::mutex logMutex;
+    static std::string lastLogged;
+    const std::lock_guard<std::mutex> lock(logMutex);
+    if (backendLine != lastLogged)
+    {
+      vtkLog(INFO, "vtkPredictionBufferVolumeMapper: " << backendLine << ".");
+      lastLogged = backendLine;
+    }
   }
 
   Internals::ViewState& vs = in.views[ren];
@@ -456,11 +568,52 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   in.cpu.setThreads(this->NumberOfThreads);
   pbvr::FrameStatistics fs;
-  const pbvr::Status status = in.cpu.render(req, in.bricks, vs.view, fs);
+  pbvr::Status status = backend->render(req, in.bricks, vs.view, fs);
+  if (status != pbvr::Status::Ok && backend != &in.cpu)
+  {
+    // The device could not render the frame (a CUDA error, a block it cannot run): the
+    // CPU renders it, unless the request itself is at fault, which it reports below.
+    const pbvr::Status cudaStatus = status;
+    status = in.cpu.render(req, in.bricks, vs.view, fs);
+    if (status == pbvr::Status::Ok)
+    {
+      vtkErrorMacro("The CUDA backend could not render this frame ("
+        << pbvr::statusMessage(cudaStatus)
+        << (in.cuda->lastError().empty() ? "" : ": " + in.cuda->lastError()) << ", block "
+        << this->CudaBlockSize[0] << "x" << this->CudaBlockSize[1] << "); it was rendered on the CPU.");
+      backend = &in.cpu;
+      backendReason = "cuda failed: CPU fallback";
+    }
+  }
   if (status != pbvr::Status::Ok)
   {
     vtkErrorMacro("Frame not rendered: " << pbvr::statusMessage(status));
     return;
+  }
+
+  // Ghost cells are sampled, so interpolation and normals at a piece boundary see what one
+  // piece would, but hits in them are not shown: the piece that owns those cells draws
+  // them, and the composited picture is the one-piece picture, seams included.
+  glm::vec3 ownedLo, ownedHi;
+  if (nonGhostRegion(input, ownedLo, ownedHi))
+  {
+    pbvr::FrameParams rays;
+    rays.width = width;
+    rays.height = height;
+    rays.camera = pbvr::cameraOf(req);
+    const float* t = vs.view.prediction.read();
+    const float eps = 1e-3f; // a hit on the shared boundary plane is drawn by both pieces, alike
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x)
+      {
+        const size_t i = size_t(y) * size_t(width) + size_t(x);
+        if (vs.view.rgba[4 * i + 3] == 0 || t[i] < 0.0f)
+          continue;
+        const pbvr::PixelRay r = pbvr::makePixelRay(rays, desc.dims, x, y);
+        const glm::vec3 p = r.ray.origin + t[i] * r.ray.dir;
+        if (glm::any(glm::lessThan(p, ownedLo - eps)) || glm::any(glm::greaterThan(p, ownedHi + eps)))
+          vs.view.rgba[4 * i + 3] = 0;
+      }
   }
 
   // --- Display: colour and true window depth through a full-viewport quad.
@@ -518,7 +671,8 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     vtkTypeInt64(fs.hits), vtkTypeInt64(fs.samples), vtkTypeInt64(fs.cells), vtkTypeInt64(fs.bricksSkipped), frameMs,
     fs.timeMs, fs.brickBuildMs, vtkTypeInt64(fs.bufferBytes), vtkTypeInt64(fs.frameIndex),
     fs.kind == pbvr::FrameKind::Predicted, pbvr::toString(fs.kind), pbvr::toString(fs.invalidation),
-    in.cpu.name());
+    backend->name());
+  in.stats->SetBackendReason(backendReason.c_str());
 }
 
 vtkImageData* vtkPredictionBufferVolumeMapper::GetPredictionImage(vtkRenderer* ren)
@@ -601,6 +755,9 @@ void vtkPredictionBufferVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NormalOrder: " << this->NormalOrder << "\n";
   os << indent << "IntersectionMode: " << (this->IntersectionMode == EXACT ? "exact" : "linear") << "\n";
   os << indent << "Backend: " << (this->Backend == CUDA ? "cuda" : this->Backend == CPU ? "cpu" : "auto") << "\n";
+  os << indent << "CudaBlockSize: " << this->CudaBlockSize[0] << " x " << this->CudaBlockSize[1] << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "ScalarComponent: " << this->ScalarComponent << "\n";
   os << indent << "MaximumPredictionAngle: " << this->MaximumPredictionAngle << "\n";
+  os << indent << "StillUpdateRate: " << this->StillUpdateRate << "\n";
 }

@@ -16,6 +16,11 @@
  * renderer's lights. The surface is written with its true window depth, so it composites
  * with opaque geometry in either order; rays stop at opaque geometry already drawn.
  *
+ * Ghost cells (a piece of distributed data with ghost levels, marked DUPLICATECELL in the
+ * cell ghost array) are sampled, so interpolation and normals at the piece's faces see
+ * the neighbouring data, but hits in them are not drawn: the piece that owns those cells
+ * draws them, and depth compositing of the pieces gives the one-piece picture.
+ *
  * Prediction state is kept per renderer and is invalidated (the reason is in
  * GetLastFrameStatistics) when the isovalue, the data, the volume's matrix, the
  * viewport size or a setting changes, or when the view turns too far between frames.
@@ -117,7 +122,11 @@ public:
   ///@}
 
   ///@{
-  /// Where the rays are cast (default AUTO).
+  /// Where the rays are cast (default AUTO). AUTO renders with CUDA when the build has
+  /// it and a device is present, else on the CPU, and says which and why in one log
+  /// line (vtkLogger, INFO) the first time. CUDA without a device is an error, and that
+  /// frame is rendered on the CPU. GetLastFrameStatistics()->GetBackend() and
+  /// GetBackendReason() say which backend rendered a frame and why.
   vtkSetClampMacro(Backend, int, AUTO, CUDA);
   vtkGetMacro(Backend, int);
   void SetBackendToAuto() { this->SetBackend(AUTO); }
@@ -126,9 +135,29 @@ public:
   ///@}
 
   ///@{
+  /// CUDA threads per block, x by y pixels (default 16 x 8; the paper's Table 1 sweeps
+  /// 4 x 4 to 16 x 16). Each is clamped to 1..32; a block the device cannot run (the
+  /// kernel's registers allow 512 threads on Hopper) is refused with an error and the
+  /// frame is rendered on the CPU. The image does not depend on it.
+  virtual void SetCudaBlockSize(int x, int y);
+  void SetCudaBlockSize(const int xy[2]) { this->SetCudaBlockSize(xy[0], xy[1]); }
+  vtkGetVector2Macro(CudaBlockSize, int);
+  ///@}
+
+  /// True when this build has the CUDA backend and a CUDA device is present.
+  static bool IsCUDAAvailable();
+
+  ///@{
   /// CPU threads (default 0: all cores).
   vtkSetClampMacro(NumberOfThreads, int, 0, 4096);
   vtkGetMacro(NumberOfThreads, int);
+  ///@}
+
+  ///@{
+  /// The component of a multi-component scalar array that is rendered (default 0). A
+  /// component the array does not have is an error and the frame is not rendered.
+  vtkSetClampMacro(ScalarComponent, int, 0, VTK_INT_MAX);
+  vtkGetMacro(ScalarComponent, int);
   ///@}
 
   ///@{
@@ -136,6 +165,16 @@ public:
   /// trusted across, in degrees (default 10); beyond it the frame is fully traversed.
   vtkSetClampMacro(MaximumPredictionAngle, double, 0.0, 180.0);
   vtkGetMacro(MaximumPredictionAngle, double);
+  ///@}
+
+  ///@{
+  /// The render window's desired update rate at or below which a frame is still (full
+  /// traversal). Negative (default): the window interactor's still update rate, and no
+  /// frame is still by its rate without an interactor. Applications that mark still
+  /// renders by the rate themselves set it: ParaView renders still frames at 0.002 and
+  /// interactive ones at 5, so its representation sets 1.
+  vtkSetMacro(StillUpdateRate, double);
+  vtkGetMacro(StillUpdateRate, double);
   ///@}
 
   /// Statistics of the last frame rendered (in any renderer).
@@ -179,7 +218,10 @@ protected:
   int IntersectionMode = LINEAR;
   int Backend = AUTO;
   int NumberOfThreads = 0;
+  int ScalarComponent = 0;
+  int CudaBlockSize[2] = { 16, 8 };
   double MaximumPredictionAngle = 10.0;
+  double StillUpdateRate = -1.0;
 
 private:
   vtkPredictionBufferVolumeMapper(const vtkPredictionBufferVolumeMapper&) = delete;

@@ -3,4 +3,6 @@
 # baselines in Data/Baseline.
 add_subdirectory(Core)
 add_subdirectory(Cxx)
+add_subdirectory(Device)
 add_subdirectory(Python)
+add_subdirectory(ParaView)

@@ -11,14 +11,15 @@ its own; results go to OUT/data/*.json, then the plots (OUT/*.png) and the table
             and both peers
   knobs     every volume of --data-dir at each suggested isovalue, and the analytic fields:
             kappa range, alpha, brick size, refinement iterations, normal order, exact
-            intersection, threads, against full traversal of the same frames (256², 30 frames)
-  dtheta    0.25°, 1°, 5°, 20° per frame on headsq, engine and the analytic sphere (384²)
-  size      256² to 1024², 1 and 2 threads, on headsq and engine
+            intersection, threads, against full traversal of the same frames (256², 24 frames)
+  dtheta    0.25°, 1°, 5°, 20° per frame on headsq, engine and the analytic sphere (384², 20 frames)
+  size      256², 512², 1024², 1 and 2 threads, on headsq and engine (10 frames)
 Volumes missing from --data-dir are skipped with a message.
 """
 import argparse
 import glob
 import json
+import math
 import os
 import subprocess
 import sys
@@ -97,16 +98,16 @@ def run_all(a):
     if "knobs" in parts:
         variants = [f"{n}:{s}" for group in KNOBS.values() for n, s in group.items()]
         extra = sum((["--variant", x] for x in variants), [])
-        targets = [(v[0], v[1], v[2]) for v in vols] + [(x.split(":")[1], x, None) for x in ANALYTIC]
+        targets = [(v[0], v[1], v[2]) for v in vols] + [("analytic-" + x.split(":")[1], x, None) for x in ANALYTIC]
         for label, data, iso in targets:
-            bench(a.out, "knobs_" + label, data, iso, 30, ["--size", "256", "--exact-every", "10",
+            bench(a.out, "knobs_" + label, data, iso, 24, ["--size", "256", "--exact-every", "8",
                                                        "--modes", "full,predict,sparse-only"] + extra, a.quick)
     if "dtheta" in parts:
         targets = [v for v in (find("headsq-500", vols), find("engine-70", vols)) if v]
-        targets.append(("sphere", "analytic:sphere:128", None))
+        targets.append(("analytic-sphere", "analytic:sphere:128", None))
         for label, data, iso in targets:
             for d in ("0.25", "1", "5", "20"):
-                bench(a.out, f"dtheta_{label}_{d}", data, iso, 30,
+                bench(a.out, f"dtheta_{label}_{d}", data, iso, 20,
                       ["--size", "384", "--dtheta", d, "--exact-every", "10",
                        "--modes", "full,predict,predict-fine", "--variant", "predict-unguarded:MaximumPredictionAngle=180"],
                       a.quick)
@@ -114,8 +115,8 @@ def run_all(a):
         for v in (find("headsq-500", vols), find("engine-70", vols)):
             if not v:
                 continue
-            for s in ("256", "512", "768", "1024"):
-                bench(a.out, f"size_{v[0]}_{s}", v[1], v[2], 20,
+            for s in ("256", "512", "1024"):
+                bench(a.out, f"size_{v[0]}_{s}", v[1], v[2], 10,
                       ["--size", s, "--modes", "full,predict",
                        "--variant", "predict-t1:NumberOfThreads=1", "--variant", "full-t1:PredictionEnabled=0,NumberOfThreads=1"],
                       a.quick)
@@ -178,55 +179,70 @@ def report(out):
     if knobs:
         group_of = {n: g for g, d in KNOBS.items() for n in d}
         group_of.update({"predict": "defaults", "sparse-only": "sparse-only", "full": "full"})
-        lines += ["## Knobs: 256², 1°/frame, 30 frames; speed-up over full traversal of the same frames", "",
+        lines += ["## Knobs: 256², 1°/frame, 24 frames; speed-up over full traversal of the same frames", "",
                   "Each cell: speed-up (mean ms of full / mean ms of the mode) · mismatch % · depth p99 (voxels). "
                   "Analytic fields also list the RMSE against the exact surface (voxels).", ""]
         names = list(next(iter(knobs.values()))["modes"])
-        lines.append("| mode | settings | " + " | ".join(knobs) + " |")
-        lines.append("|---|---|" + "---|" * len(knobs))
+        lines.append("| mode | settings | geometric-mean speed-up · mean mismatch % | " + " | ".join(knobs) + " |")
+        lines.append("|---|---|---|" + "---|" * len(knobs))
         for n in names:
             settings = next(iter(knobs.values()))["settings"].get(n, {})
-            cells = []
+            cells, ups, mis = [], [], []
             for r in knobs.values():
                 m, full = r["modes"].get(n), r["modes"]["full"]["mean_ms"]
                 if not m:
                     cells.append("–")
                     continue
+                ups.append(full / m["mean_ms"])
+                mis.append(m["mismatch_pct"])
                 c = f"{full / m['mean_ms']:.2f} · {m['mismatch_pct']:.2f} · {m['depth_p99_vox']:.2f}"
                 if "exact_depth_rmse_vox" in m:
                     c += f" · ex {m['exact_depth_rmse_vox']:.3f}"
                 cells.append(c)
-            lines.append(f"| {n} | {', '.join(f'{k}={v}' for k, v in settings.items()) or '–'} | " + " | ".join(cells) + " |")
+            gm = math.exp(sum(math.log(u) for u in ups) / len(ups)) if ups else float("nan")
+            lines.append(f"| {n} | {', '.join(f'{k}={v}' for k, v in settings.items()) or '–'} | "
+                         f"**{gm:.2f}** · {sum(mis) / max(len(mis), 1):.2f} | " + " | ".join(cells) + " |")
         lines.append("")
-        fig, ax = plt.subplots(figsize=(8, 5.5))
+        # Left: each mode's geometric-mean speed-up against its mean mismatch over all
+        # volumes; right: the same on the two headline volumes.
+        fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
+        panels = [("all volumes", list(knobs.values()))] + [
+            (k, [knobs[k]]) for k in ("engine-70", "headsq-500") if k in knobs][:1]
+        if len(panels) == 1:
+            panels.append((next(iter(knobs)), [next(iter(knobs.values()))]))
         colours = {}
-        for label, r in knobs.items():
-            full = r["modes"]["full"]["mean_ms"]
-            for n, m in r["modes"].items():
+        for ax, (title, runs) in zip(axes, panels):
+            for n in names:
                 if n == "full":
                     continue
+                ups = [r["modes"]["full"]["mean_ms"] / r["modes"][n]["mean_ms"] for r in runs if n in r["modes"]]
+                mis = [r["modes"][n]["mismatch_pct"] for r in runs if n in r["modes"]]
+                if not ups:
+                    continue
+                x = max(sum(mis) / len(mis), 1e-3)
+                y = math.exp(sum(math.log(u) for u in ups) / len(ups))
                 g = group_of.get(n, "other")
                 c = colours.setdefault(g, f"C{len(colours)}")
-                ax.scatter(max(m["mismatch_pct"], 1e-3), full / m["mean_ms"], color=c, s=14,
-                           label=g if g not in ax.get_legend_handles_labels()[1] else None)
-        ax.set_xscale("log")
-        ax.axhline(1.0, color="k", lw=0.8)
-        ax.set_xlabel("mismatch against full traversal (% of pixels, log)")
-        ax.set_ylabel("speed-up over full traversal")
-        ax.set_title(f"every knob on {len(knobs)} volumes (256², 1°/frame); up and left is better")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+                ax.scatter(x, y, color=c, s=28, label=g if g not in ax.get_legend_handles_labels()[1] else None)
+                ax.annotate(n, (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points")
+            ax.set_xscale("log")
+            ax.axhline(1.0, color="k", lw=0.8)
+            ax.set_xlabel("mean mismatch against full traversal (% of pixels, log)")
+            ax.set_ylabel("speed-up over full traversal (geometric mean)")
+            ax.set_title(f"{title} (256², 1°/frame); up and left is better", fontsize=10)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
         fig.tight_layout()
         fig.savefig(os.path.join(out, "pareto.png"), dpi=100)
         plt.close(fig)
     # dtheta
     dth = load(out, "dtheta_")
     if dth:
-        lines += ["## Angle per frame: 384², 30 frames", "",
+        lines += ["## Angle per frame: 384², 20 frames", "",
                   "| volume | dθ ° | full ms | predict ms | speed-up | mismatch % | p99 vox | predict-fine speed-up | "
                   "mismatch % | unguarded speed-up | mismatch % |", "|" + "---|" * 11]
         series = {}
-        for key, r in dth.items():
+        for key, r in sorted(dth.items(), key=lambda kv: (kv[0].rsplit("_", 1)[0], float(kv[0].rsplit("_", 1)[1]))):
             label, d = key.rsplit("_", 1)
             md = r["modes"]
             full = md["full"]["mean_ms"]
@@ -258,11 +274,11 @@ def report(out):
     # size / threads
     sz = load(out, "size_")
     if sz:
-        lines += ["## Image size and threads: 20 frames, 1°/frame", "",
+        lines += ["## Image size and threads: 10 frames, 1°/frame", "",
                   "| volume | size | full 2 thr ms | full 1 thr ms | predict 2 thr ms | predict 1 thr ms | speed-up | "
                   "threads speed-up full / predict |", "|" + "---|" * 8]
         series = {}
-        for key, r in sz.items():
+        for key, r in sorted(sz.items(), key=lambda kv: (kv[0].rsplit("_", 1)[0], int(kv[0].rsplit("_", 1)[1]))):
             label, s = key.rsplit("_", 1)
             md = r["modes"]
             series.setdefault(label, []).append((int(s), md))

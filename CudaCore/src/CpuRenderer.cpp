@@ -32,7 +32,8 @@ bool finiteMatrix(const glm::mat4& m)
   return true;
 }
 
-// A failed frame still leaves a valid, blank image of the requested size.
+} // namespace
+
 void blankView(const FrameRequest& r, View& view)
 {
   const bool sizeOk = r.width >= 1 && r.height >= 1 && r.width <= 65536 && r.height <= 65536;
@@ -51,8 +52,6 @@ void blankView(const FrameRequest& r, View& view)
   }
   view.prediction.invalidate(InvalidationReason::Requested);
 }
-
-} // namespace
 
 Status validate(const FrameRequest& r)
 {

@@ -31,8 +31,20 @@ float roundUp(double v)
   return f;
 }
 
+// A brick's statistics with its variance as m 4^e (`variance` m, `exponent` e): values
+// beyond ~1e150 (double data) overflow the sums of squares, so those bricks are summed
+// again scaled by 2^-e (exact). build() brings every variance to one common power of two
+// before rounding to float; the kappa map depends only on ratios of variances, so the
+// steps do not change with the scale of the data.
+struct BrickMoments
+{
+  BrickStatistics stats;
+  double variance = 0.0;
+  int exponent = 0;
+};
+
 template <class V>
-BrickStatistics brickOf(const V& vol, glm::ivec3 b, int size)
+BrickMoments brickOf(const V& vol, glm::ivec3 b, int size)
 {
   const glm::ivec3 lo = b * size;
   const glm::ivec3 hi = glm::min((b + 1) * size, vol.dims - 1);
@@ -41,38 +53,49 @@ BrickStatistics brickOf(const V& vol, glm::ivec3 b, int size)
   // a large offset, such as values near 1e7 that vary by a few units.
   double shift = 0.0, sum = 0.0, sumSq = 0.0;
   int64_t n = 0;
-  for (int k = lo.z; k <= hi.z; ++k)
-    for (int j = lo.y; j <= hi.y; ++j)
-      for (int i = lo.x; i <= hi.x; ++i)
-      {
-        // The native value: at() widens to float, which would round int32 values such
-        // as 2^24 + 1 inward before the outward rounding below.
-        const double v = double(vol.native(i, j, k));
-        if (!std::isfinite(v)) // NaN and +-Inf voxels never count as holding the isovalue
-          continue;
-        if (n == 0)
-          shift = v;
-        mn = v < mn ? v : mn;
-        mx = v > mx ? v : mx;
-        const double d = v - shift;
-        sum += d;
-        sumSq += d * d;
-        ++n;
-      }
-  BrickStatistics s;
+  auto moments = [&](int exponent) {
+    const double scale = std::ldexp(1.0, -exponent); // a power of two: exact products
+    sum = sumSq = 0.0;
+    n = 0;
+    for (int k = lo.z; k <= hi.z; ++k)
+      for (int j = lo.y; j <= hi.y; ++j)
+        for (int i = lo.x; i <= hi.x; ++i)
+        {
+          // The native value: at() widens to float, which would round int32 values such
+          // as 2^24 + 1 inward before the outward rounding below.
+          const double v = double(vol.native(i, j, k));
+          if (!std::isfinite(v)) // NaN and +-Inf voxels never count as holding the isovalue
+            continue;
+          if (n == 0)
+            shift = v;
+          mn = v < mn ? v : mn;
+          mx = v > mx ? v : mx;
+          const double d = v * scale - shift * scale;
+          sum += d;
+          sumSq += d * d;
+          ++n;
+        }
+  };
+  BrickMoments m;
+  moments(0);
   if (n == 0)
   {
     // No finite voxel: a NaN range, which contains no isovalue. (An inverted range
     // [+inf, -inf] would contain every isovalue: containsIso accepts both orders.)
-    s.min = s.max = std::numeric_limits<float>::quiet_NaN();
-    s.variance = 0.0f;
-    return s;
+    m.stats.min = m.stats.max = std::numeric_limits<float>::quiet_NaN();
+    m.stats.variance = 0.0f;
+    return m;
   }
-  s.min = roundDown(mn);
-  s.max = roundUp(mx);
+  if (!std::isfinite(sumSq))
+  {
+    m.exponent = std::ilogb(std::fmax(std::fabs(mn), std::fabs(mx)));
+    moments(m.exponent);
+  }
+  m.stats.min = roundDown(mn);
+  m.stats.max = roundUp(mx);
   const double mean = sum / double(n);
-  s.variance = float(std::fmax(0.0, sumSq / double(n) - mean * mean));
-  return s;
+  m.variance = std::fmax(0.0, sumSq / double(n) - mean * mean);
+  return m;
 }
 
 } // namespace
@@ -94,9 +117,13 @@ Status VolumeBricks::build(const VolumeDesc& volume, int brickSize)
   cells_ = glm::max(volume.dims - 1, glm::ivec3(1));
   count_ = (cells_ + brickSize - 1) / brickSize;
   const int64_t total = int64_t(count_.x) * count_.y * count_.z;
+  std::vector<double> variance;
+  std::vector<int> exponent;
   try
   {
     stats_.assign(size_t(total), BrickStatistics{});
+    variance.assign(size_t(total), 0.0);
+    exponent.assign(size_t(total), 0);
   }
   catch (const std::bad_alloc&)
   {
@@ -108,10 +135,22 @@ Status VolumeBricks::build(const VolumeDesc& volume, int brickSize)
       for (int64_t b = r.begin(); b != r.end(); ++b)
       {
         const glm::ivec3 c(int(b % count_.x), int((b / count_.x) % count_.y), int(b / (int64_t(count_.x) * count_.y)));
-        stats_[size_t(b)] = brickOf(vol, c, brickSize);
+        const BrickMoments m = brickOf(vol, c, brickSize);
+        stats_[size_t(b)] = m.stats;
+        variance[size_t(b)] = m.variance;
+        exponent[size_t(b)] = m.exponent;
       }
     });
   });
+  // One power of two for every brick, chosen so that the largest variance fits a float
+  // with room to spare (2^100); ordinary data keeps the factor 1 and its exact values.
+  double maxLog2 = -std::numeric_limits<double>::infinity();
+  for (size_t b = 0; b < stats_.size(); ++b)
+    if (variance[b] > 0.0)
+      maxLog2 = std::fmax(maxLog2, std::log2(variance[b]) + 2.0 * exponent[b]);
+  const int common = maxLog2 > 100.0 ? int(std::ceil(maxLog2)) - 100 : 0;
+  for (size_t b = 0; b < stats_.size(); ++b)
+    stats_[b].variance = float(std::ldexp(variance[b], 2 * exponent[b] - common));
   vMin_ = std::numeric_limits<float>::infinity();
   vMax_ = -vMin_;
   for (const BrickStatistics& s : stats_)

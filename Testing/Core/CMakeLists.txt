@@ -5,14 +5,28 @@ include(GoogleTest)
 add_executable(pbvrCoreTests
   BricksTest.cpp
   CellWalkTest.cpp
+  ExtremesTest.cpp
+  FuzzTest.cpp
   NormalsTest.cpp
   PredictionTest.cpp
   RayTest.cpp
   RefinementTest.cpp
   RendererTest.cpp
   ShadingTest.cpp
+  SoakTest.cpp
   TraversalTest.cpp
   VolumeTest.cpp)
 target_link_libraries(pbvrCoreTests PRIVATE pbvr::cpu GTest::gtest GTest::gtest_main)
 target_include_directories(pbvrCoreTests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(pbvrCoreTests TEST_PREFIX "core." DISCOVERY_TIMEOUT 60)
+
+# The CUDA backend against the CPU backend (CudaRendererTest.cpp). Plain C++: it links
+# pbvr::cuda, the renderer or its "not built" stub. Without a device every rendering test
+# is skipped with the reason (gtest_discover_tests marks "[  SKIPPED ]" as ctest's
+# Skipped); Testing/Device/run.sh runs it on a GPU with PBVR_REQUIRE_CUDA=1.
+find_package(ZLIB REQUIRED)
+add_executable(pbvrCudaTests CudaRendererTest.cpp)
+target_link_libraries(pbvrCudaTests PRIVATE pbvr::cuda GTest::gtest GTest::gtest_main ZLIB::ZLIB)
+target_include_directories(pbvrCudaTests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/../Device)
+target_compile_definitions(pbvrCudaTests PRIVATE PBVR_DATA_DIR="${PBVR_DATA_DIR}")
+gtest_discover_tests(pbvrCudaTests TEST_PREFIX "cuda." DISCOVERY_TIMEOUT 60)

@@ -27,6 +27,7 @@ pbvr_add_python_test(SwapFromGPUMapper TestPythonSwapFromGPUMapper.py
 pbvr_add_python_test(Example TestPythonExample.py
   "${CMAKE_SOURCE_DIR}/Documentation/example.py" "${pbvr_python_temp_dir}")
 pbvr_add_python_test(ArraySelection TestPythonArraySelection.py)
+pbvr_add_python_test(GhostPieces TestPythonGhostPieces.py "${PBVR_DATA_DIR}")
 # ./pbvr bench on small inputs: its JSON fields and their consistency.
 pbvr_add_python_test(Bench TestPythonBench.py "${CMAKE_SOURCE_DIR}" "${pbvr_python_temp_dir}")
 set_tests_properties(python.Bench PROPERTIES TIMEOUT 180)

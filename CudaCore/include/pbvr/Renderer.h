@@ -114,4 +114,8 @@ Status prepareFrame(const FrameRequest& request, VolumeBricks& bricks, View& vie
 /// Validation alone (also used by callers that want the message before rendering).
 Status validate(const FrameRequest& request);
 
+/// The output of a failed frame, shared by every backend: a valid blank image of the
+/// requested size (none if the size is invalid) and an invalidated prediction.
+void blankView(const FrameRequest& request, View& view);
+
 } // namespace pbvr

@@ -11,7 +11,8 @@ enum class Status
   InvalidViewport, ///< width or height < 1
   InvalidSettings, ///< a setting outside its documented range
   InvalidCamera,   ///< a singular or non-finite index -> clip matrix
-  OutOfMemory      ///< an allocation failed
+  OutOfMemory,     ///< an allocation failed
+  DeviceError      ///< a CUDA call failed (the CUDA renderer's lastError() has its message)
 };
 
 inline const char* statusMessage(Status s)
@@ -26,6 +27,7 @@ inline const char* statusMessage(Status s)
              "0 <= refinementIterations <= 30, normalOrder 2 or 4, 0 <= lightCount <= 8";
     case Status::InvalidCamera: return "invalid camera: the index-to-clip matrix is singular or not finite";
     case Status::OutOfMemory: return "out of memory";
+    case Status::DeviceError: return "device error: a CUDA call failed";
   }
   return "unknown status";
 }

@@ -362,6 +362,19 @@ private:
   }
 };
 
+/// A visible span of zero length (a ray that only touches the box, or a volume with no
+/// thickness along the ray) is one point: it is hit when the field there is exactly the
+/// isovalue, as full traversal decides for its one cell of zero length. Sparse and local
+/// walks need a span of positive length, so they hand such a span here.
+template <class V>
+PBVR_HOSTDEV TraversalResult pointSpan(const V& vol, const Ray& ray, float t, typename V::Real iso, TraversalCounters& n)
+{
+  ++n.samples;
+  if (vol.sample(ray.at(t)) == iso)
+    return { t, true };
+  return {};
+}
+
 /// Sparse traversal (Algorithm 2) with brick skipping and bisection refinement.
 template <class V>
 PBVR_HOSTDEV TraversalResult sparseTraversal(const V& vol, const BrickGrid& grid, const Ray& ray, Interval span,
@@ -369,6 +382,8 @@ PBVR_HOSTDEV TraversalResult sparseTraversal(const V& vol, const BrickGrid& grid
 {
   if (span.empty())
     return {};
+  if (!(span.t1 > span.t0))
+    return pointSpan(vol, ray, span.t0, iso, n);
   SparseWalk<V> walk;
   walk.begin(ray, grid, span.t0, span.t1, 1.0f);
   Bracket<typename V::Real> b;
@@ -400,6 +415,8 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
   using Real = typename V::Real;
   if (span.empty())
     return {};
+  if (!(span.t1 > span.t0))
+    return pointSpan(vol, ray, span.t0, iso, n);
   // The stored t is a crossing: the field there equals the isovalue up to rounding, so
   // its sign says nothing. The walks pivot a little beyond it, where the ray has entered
   // the surface, so the backward walk's first bracket holds the crossing even when the

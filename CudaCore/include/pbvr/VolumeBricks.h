@@ -26,6 +26,8 @@ public:
   void assignSteps(float kappaMin, float kappaMax);
 
   BrickGrid grid() const;
+  /// Variances are in the data's units squared, times one power of two where the
+  /// largest would not fit a float (data beyond ~1e19): only their ratios matter to kappa.
   const std::vector<BrickStatistics>& statistics() const { return stats_; }
   float varianceMin() const { return vMin_; }
   float varianceMax() const { return vMax_; }

@@ -1,0 +1,5 @@
+vtk_module_add_module(PBVR::IsosurfaceRepresentation
+  CLASSES vtkPredictionBufferIsosurfaceRepresentation)
+
+paraview_add_server_manager_xmls(
+  XMLS PredictionBufferIsosurface.xml)
