@@ -641,6 +641,57 @@ TEST(Traversal, PlateauAtIsoIsHitWhereEntered)
 // can never hit where Exact misses: a bracket is a sign change of the same interpolant.
 // After n bisections the hit lies in a sub-bracket of width dt / 2^n that holds the
 // root: tolerance dt / 2^n + 1e-4 (float positions).
+// Full traversal with the brick grid passes the cells of bricks that cannot hold the
+// isovalue without reading them; every hit must be the one found without the grid, to
+// the bit, for both intersection modes and any brick size, while fewer cells are read.
+TEST(Traversal, FullTraversalBrickSkippingIsExact)
+{
+  const glm::dvec3 centre(31.5 + 0.173, 31.5 - 0.231, 31.5 + 0.117);
+  const TorusField torus{ centre, 16.0 };
+  for (const int brickSize : { 4, 8, 16 })
+  {
+    const TestVolume sphere(kSphereDims, SphereField{ kSphereCentre }, 0.1f, 0.3f, brickSize);
+    const TestVolume ring(kSphereDims, torus, 0.1f, 0.3f, brickSize);
+    for (const TestVolume* vol : { &sphere, &ring })
+    {
+      const float iso = vol == &sphere ? float(kSphereRadius) : 6.0f;
+      std::mt19937 rng(41 + brickSize);
+      std::uniform_real_distribution<float> U(-1.0f, 1.0f);
+      uint64_t cellsPlain = 0, cellsSkipping = 0, skipped = 0;
+      int hits = 0;
+      for (int i = 0; i < kRays; ++i)
+      {
+        // From random points around the volume toward random points inside it; every
+        // fourth ray along an axis, through lattice planes.
+        Ray ray;
+        const glm::vec3 target = glm::vec3(31.5f) + 30.0f * glm::vec3(U(rng), U(rng), U(rng));
+        ray.origin = glm::vec3(31.5f) + 90.0f * glm::normalize(glm::vec3(U(rng), U(rng), U(rng)));
+        if (i % 4 == 3)
+          ray.origin = glm::vec3(target.x, target.y, -40.0f);
+        ray.dir = glm::normalize(target - ray.origin);
+        for (const IntersectionMode mode : { IntersectionMode::Linear, IntersectionMode::Exact })
+        {
+          TraversalCounters a, b;
+          const TraversalResult plain = fullTraversal(vol->view, ray, vol->span(ray), iso, mode, a);
+          const TraversalResult skipping = fullTraversal(vol->view, ray, vol->span(ray), iso, mode, b, &vol->grid);
+          ASSERT_EQ(plain.hit, skipping.hit) << "ray " << i << " brick " << brickSize;
+          ASSERT_EQ(plain.t, skipping.t) << "ray " << i << " brick " << brickSize;
+          hits += plain.hit;
+          cellsPlain += a.cells;
+          cellsSkipping += b.cells;
+          skipped += b.bricksSkipped;
+        }
+      }
+      std::printf("[ figures  ] brick %2d %s: %d hits; cells read %llu -> %llu (%.1f %%), %llu brick crossings skipped\n",
+        brickSize, vol == &sphere ? "sphere" : "torus ", hits, (unsigned long long)cellsPlain,
+        (unsigned long long)cellsSkipping, 100.0 * double(cellsSkipping) / double(cellsPlain), (unsigned long long)skipped);
+      EXPECT_GT(hits, kRays / 4);
+      EXPECT_GT(skipped, 0u);
+      EXPECT_LT(cellsSkipping, cellsPlain);
+    }
+  }
+}
+
 TEST(Traversal, SparseFindsEveryFullHit)
 {
   const TestVolume vol(kSphereDims, SphereField{ kSphereCentre }, 2.0f, 2.0f);

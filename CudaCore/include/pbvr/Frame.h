@@ -150,7 +150,7 @@ PBVR_HOSTDEV PixelResult renderPixel(
   switch (res.kind)
   {
     case TraversalKind::Full:
-      hit = fullTraversal(vol, pr.ray, pr.span, iso, s.intersectionMode, res.counters);
+      hit = fullTraversal(vol, pr.ray, pr.span, iso, s.intersectionMode, res.counters, &grid);
       break;
     case TraversalKind::Sparse:
       hit = sparseTraversal(vol, grid, pr.ray, pr.span, iso, s.refinementIterations, res.counters);

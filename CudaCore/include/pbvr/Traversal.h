@@ -211,11 +211,17 @@ PBVR_HOSTDEV inline float solveInCell(const Real c[8], glm::vec3 cellOrigin, con
 
 /// Full traversal (4.2): every cell the ray crosses, in order, is tested; the first cell
 /// whose corner range holds the isovalue and whose in-cell solve succeeds gives the hit.
+/// With `grid`, cells of bricks whose range excludes the isovalue are passed without
+/// reading their corners: a cell's corners are voxels of its brick, so its range lies in
+/// the brick's and the test below would reject it anyway. The result is the same to the
+/// bit; only the reads are saved.
 template <class V>
-PBVR_HOSTDEV TraversalResult fullTraversal(
-  const V& vol, const Ray& ray, Interval span, typename V::Real iso, IntersectionMode mode, TraversalCounters& n)
+PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interval span, typename V::Real iso,
+  IntersectionMode mode, TraversalCounters& n, const BrickGrid* grid = nullptr)
 {
   using Real = typename V::Real;
+  glm::ivec3 brick{ -1 };
+  bool brickEmpty = false;
   CellWalk walk;
   walk.begin(ray, span, vol.cellCount());
   glm::ivec3 cell;
@@ -230,6 +236,22 @@ PBVR_HOSTDEV TraversalResult fullTraversal(
   bool faceKnown = false;
   while (walk.next(cell, tIn, tOut))
   {
+    if (grid)
+    {
+      const glm::ivec3 b = grid->brickOfCell(cell);
+      if (b != brick)
+      {
+        brick = b;
+        const BrickStatistics& st = grid->bricks[grid->indexOf(b)];
+        brickEmpty = !containsIso(st.min, st.max, float(iso));
+        n.bricksSkipped += brickEmpty;
+      }
+      if (brickEmpty)
+      {
+        faceKnown = false;
+        continue;
+      }
+    }
     Real c[8];
     vol.cellCorners(cell, c);
     ++n.cells;
