@@ -144,7 +144,7 @@ def surface_property(prop):
 class Mode:
     """One mode: its own render window, renderer and camera; `render()` one frame."""
 
-    def __init__(self, name, image, iso, size, threads):
+    def __init__(self, name, image, iso, size, threads, settings=None):
         self.name = name
         self.size = size
         self.renderer = vtkRenderer()
@@ -165,11 +165,10 @@ class Mode:
         if name in PEERS:
             self._make_peer(name, image, iso)
         else:
-            self._make_pbvr(image, iso, threads)
+            self._make_pbvr(image, iso, threads, settings or {})
         self.rss_setup = rss_mb() - rss0
 
-    def _make_pbvr(self, image, iso, threads):
-        settings = dict(self.settings_for(self.name))
+    def _make_pbvr(self, image, iso, threads, settings):
         self.mapper = pbvr.vtkPredictionBufferVolumeMapper()
         self.mapper.SetInputData(image)
         self.mapper.SetNumberOfThreads(threads)
@@ -180,8 +179,6 @@ class Mode:
         volume.SetMapper(self.mapper)
         volume.SetProperty(self.volume_prop)
         self.renderer.AddVolume(volume)
-
-    settings_for = staticmethod(lambda name: PBVR_MODES[name])
 
     def _volume_property(self, iso, opacity):
         colour = vtkColorTransferFunction()
@@ -408,14 +405,14 @@ def run(args):
             sys.exit(f"pbvr bench: unknown mode '{n}' (have {DEFAULT_MODES}, or add one with --variant)")
     if "full" not in names:
         names.insert(0, "full")  # the reference of every accuracy figure
-    Mode.settings_for = staticmethod(lambda name: PBVR_MODES.get(name, variants.get(name)))
+    settings = {n: PBVR_MODES.get(n, variants.get(n)) for n in names if n not in PEERS}
 
     rss_start = rss_mb()
     log = (lambda *a: None) if args.quiet else (lambda *a: print(*a, flush=True))
     log(f"pbvr bench: {label} {image.GetDimensions()} {image.GetPointData().GetScalars().GetDataTypeAsString()}, "
         f"iso {iso:g} (then {iso2:g}), {args.frames} frames of {args.dtheta:g} deg {args.axis} at "
         f"{args.size}x{args.size}; modes {', '.join(names)}")
-    modes = {n: Mode(n, image, iso, args.size, args.threads) for n in names}
+    modes = {n: Mode(n, image, iso, args.size, args.threads, settings.get(n)) for n in names}
     acc = {n: Accuracy() for n in names}
     exact = {n: Accuracy() for n in names} if field else {}
     started = time.time()
@@ -468,7 +465,7 @@ def run(args):
         "machine": f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cores",
         "commit": commit(), "command": " ".join(["./pbvr", "bench"] + sys.argv[1:]),
         "peak_rss_mb": peak_rss_mb(), "rss_start_mb": rss_start, "rss_end_mb": rss_mb(),
-        "settings": {n: PBVR_MODES.get(n, variants.get(n)) for n in names if n not in PEERS},
+        "settings": settings,
         "modes": {},
     }
     for n, m in modes.items():

@@ -220,7 +220,9 @@ PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interva
   IntersectionMode mode, TraversalCounters& n, const BrickGrid* grid = nullptr)
 {
   using Real = typename V::Real;
-  glm::ivec3 brick{ -1 };
+  // The current brick's cells, [brickLo, brickHi): the brick is looked up (three integer
+  // divisions) only when the walk leaves it, not for every cell.
+  glm::ivec3 brickLo{ 0 }, brickHi{ 0 };
   bool brickEmpty = false;
   CellWalk walk;
   walk.begin(ray, span, vol.cellCount());
@@ -238,10 +240,11 @@ PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interva
   {
     if (grid)
     {
-      const glm::ivec3 b = grid->brickOfCell(cell);
-      if (b != brick)
+      if (glm::any(glm::lessThan(cell, brickLo)) || glm::any(glm::greaterThanEqual(cell, brickHi)))
       {
-        brick = b;
+        const glm::ivec3 b = grid->brickOfCell(cell);
+        brickLo = b * grid->size;
+        brickHi = brickLo + grid->size;
         const BrickStatistics& st = grid->bricks[grid->indexOf(b)];
         brickEmpty = !containsIso(st.min, st.max, float(iso));
         n.bricksSkipped += brickEmpty;
