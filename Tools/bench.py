@@ -92,6 +92,8 @@ def parse(argv=None):
     a = p.parse_args(argv)
     if not a.data.startswith("analytic:") and a.iso is None:
         p.error("--iso is required for a .vti file")
+    if a.frames < 2 or a.size < 2:
+        p.error("--frames and --size must be at least 2 (the first frame is not measured)")
     return a
 
 
@@ -397,7 +399,12 @@ def run(args):
         settings = {}
         for kv in filter(None, rest.split(",")):
             k, _, val = kv.partition("=")
-            settings[k] = float(val) if any(c in val for c in ".e") else int(val)
+            try:
+                settings[k] = float(val) if any(c in val for c in ".e") else int(val)
+            except ValueError:
+                sys.exit(f"pbvr bench: --variant {v}: '{kv}' is not Setting=number")
+            if not hasattr(pbvr.vtkPredictionBufferVolumeMapper, "Set" + k):
+                sys.exit(f"pbvr bench: --variant {v}: the mapper has no setting '{k}'")
         variants[name] = settings
         names.append(name)
     for n in names:

@@ -87,7 +87,9 @@ check(s["predict"]["exact_depth_rmse_vox"] < 0.05, f"predict vs the exact sphere
 # Bad input: a clear message, no traceback.
 for argv, expect in ((["/nonexistent.vti", "--iso", "1"], "no such file"),
                      ([os.path.join(root, "Data", "bucky", "bucky.vti"), "--iso", "80", "--modes", "bogus"], "unknown mode"),
-                     ([os.path.join(root, "Data", "bucky", "bucky.vti"), "--iso", "80", "--array", "nope"], "no point array")):
+                     ([os.path.join(root, "Data", "bucky", "bucky.vti"), "--iso", "80", "--array", "nope"], "no point array"),
+                     ([os.path.join(root, "Data", "bucky", "bucky.vti"), "--iso", "80", "--variant", "x:Bogus=1"], "no setting 'Bogus'"),
+                     ([os.path.join(root, "Data", "bucky", "bucky.vti"), "--iso", "80", "--variant", "x:KappaMin"], "not Setting=number")):
     try:
         bench.main(argv + ["--quiet", "--frames", "2", "--size", "16"])
         check(False, f"{expect}: bench exits")
