@@ -539,6 +539,18 @@ def print_table(r):
     print(f"peak RSS {r['peak_rss_mb']:.0f} MiB (process, all modes); volume {r['native_bytes'] / 2**20:.1f} MiB native")
 
 
+def plot_frame_times(ax, r, title):
+    """Every mode's frame time over the orbit (the first, unmeasured frame left out)."""
+    for n, m in r["modes"].items():
+        ax.plot(range(1, len(m["frame_ms"])), m["frame_ms"][1:], label=n, lw=1.1)
+    ax.set_yscale("log")
+    ax.set_xlabel("frame of the orbit")
+    ax.set_ylabel("frame time (ms)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+
+
 def plots(r, folder):
     import matplotlib
     matplotlib.use("Agg")
@@ -546,14 +558,7 @@ def plots(r, folder):
 
     os.makedirs(folder, exist_ok=True)
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    for n, m in r["modes"].items():
-        ax.plot(range(len(m["frame_ms"])), m["frame_ms"], label=n, lw=1.2)
-    ax.set_yscale("log")
-    ax.set_xlabel("frame")
-    ax.set_ylabel("frame time (ms)")
-    ax.set_title(f"{r['data']} iso {r['iso']:g}, {r['size']}², {r['dtheta']:g}°/frame")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    plot_frame_times(ax, r, f"{r['data']} iso {r['iso']:g}, {r['size']}², {r['dtheta']:g}°/frame")
     fig.tight_layout()
     fig.savefig(os.path.join(folder, "frame_times.png"), dpi=110)
     plt.close(fig)

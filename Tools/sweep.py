@@ -28,6 +28,14 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BENCH = os.path.join(ROOT, "Tools", "bench.py")
 
+
+def plot_frame_times(ax, r, title):
+    # bench.py's own plot; imported here, not at the top, because bench imports VTK and
+    # pbvr, which --report-only does not need otherwise.
+    sys.path.insert(0, os.path.dirname(BENCH))
+    import bench
+    bench.plot_frame_times(ax, r, title)
+
 # name: mapper settings on top of predict's defaults (kappa 0.1-0.3, alpha 10, brick 8,
 # refinement 5, normal order 2, linear intersection). Grouped by the knob they turn.
 KNOBS = {
@@ -163,14 +171,7 @@ def report(out):
                       + f"; peak RSS {r['peak_rss_mb']:.0f} MiB (all modes in one process)", ""]
         fig, axes = plt.subplots(1, len(head), figsize=(6.5 * len(head), 4.2), squeeze=False)
         for ax, (label, r) in zip(axes[0], head.items()):
-            for n, m in r["modes"].items():
-                ax.plot(m["frame_ms"][1:], label=n, lw=1.1)
-            ax.set_yscale("log")
-            ax.set_xlabel("frame of the orbit")
-            ax.set_ylabel("frame time (ms)")
-            ax.set_title(f"{label}, 512², 1°/frame")
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=7)
+            plot_frame_times(ax, r, f"{label}, 512², 1°/frame")
         fig.tight_layout()
         fig.savefig(os.path.join(out, "orbit.png"), dpi=100)
         plt.close(fig)
