@@ -102,7 +102,7 @@ struct CellWalk
     tIn = t;
     // Rounding can put a boundary a hair before t: report an empty stay, never a
     // negative one.
-    tOut = fmaxf(t, fminf(tNext[a], tEnd));
+    tOut = maxf(t, minf(tNext[a], tEnd));
     t = tOut;
     if (tOut >= tEnd || step[a] == 0)
     {

@@ -154,7 +154,10 @@ struct VolumeView
   {
     const glm::vec3 q = { clampf(p.x, 0.0f, float(dims.x - 1)), clampf(p.y, 0.0f, float(dims.y - 1)),
       clampf(p.z, 0.0f, float(dims.z - 1)) };
-    const glm::ivec3 c = cellOf(q);
+    // q >= 0, so truncation is floor (floorf is a library call on x86-64 without SSE4.1),
+    // and q <= dims - 1, so only the last voxel plane needs the cell below it: cellOf(q).
+    const glm::ivec3 n = cellCount();
+    const glm::ivec3 c = { glm::min(int(q.x), n.x - 1), glm::min(int(q.y), n.y - 1), glm::min(int(q.z), n.z - 1) };
     Real v[8];
     cellCorners(c, v);
     return trilinear(v, glm::min(q - glm::vec3(c), glm::vec3(1.0f)));
