@@ -14,7 +14,13 @@ add_library(pbvr_cpu
   src/VolumeBricks.cpp)
 add_library(pbvr::cpu ALIAS pbvr_cpu)
 target_link_libraries(pbvr_cpu PUBLIC pbvr_core TBB::tbb)
-set_target_properties(pbvr_cpu PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# The per-pixel code's helpers are inline functions and template instances; exported from a
+# shared library, every call to one that is not inlined goes through the PLT. Hidden, and
+# bound inside the library, they are direct calls.
+set_target_properties(pbvr_cpu PROPERTIES POSITION_INDEPENDENT_CODE ON VISIBILITY_INLINES_HIDDEN ON)
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  target_link_options(pbvr_cpu PRIVATE "LINKER:-Bsymbolic-functions")
+endif()
 target_compile_options(pbvr_cpu PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
 
 # The CUDA backend (pbvr::cuda, pbvr/CudaRenderer.h). Its header is plain C++, so the

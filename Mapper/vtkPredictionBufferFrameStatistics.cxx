@@ -35,6 +35,13 @@ void vtkPredictionBufferFrameStatistics::SetBackendReason(const char* reason)
   this->Modified();
 }
 
+void vtkPredictionBufferFrameStatistics::SetPredictionDetails(vtkTypeInt64 keptMiss, int motionRadius)
+{
+  this->PixelsKeptMiss = keptMiss;
+  this->MotionRadius = motionRadius;
+  this->Modified();
+}
+
 void vtkPredictionBufferFrameStatistics::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
@@ -43,6 +50,8 @@ void vtkPredictionBufferFrameStatistics::PrintSelf(ostream& os, vtkIndent indent
   os << indent << "Backend: " << this->Backend << " (" << this->BackendReason << ")\n";
   os << indent << "Pixels (none/full/sparse/local): " << this->PixelsNone << " / " << this->PixelsFull << " / "
      << this->PixelsSparse << " / " << this->PixelsLocal << "\n";
+  os << indent << "PixelsKeptMiss: " << this->PixelsKeptMiss << "\n";
+  os << indent << "MotionRadius: " << this->MotionRadius << "\n";
   os << indent << "Hits: " << this->Hits << "\n";
   os << indent << "Samples: " << this->Samples << "\n";
   os << indent << "Cells: " << this->Cells << "\n";

@@ -28,7 +28,13 @@ public:
   vtkGetMacro(PixelsFull, vtkTypeInt64);
   vtkGetMacro(PixelsSparse, vtkTypeInt64);
   vtkGetMacro(PixelsLocal, vtkTypeInt64);
+  /// Pixels predicted to miss that kept the miss without a traversal (KeepMisses).
+  vtkGetMacro(PixelsKeptMiss, vtkTypeInt64);
   ///@}
+
+  /// The bound on screen motion since the last frame that the predicted pixels used, in
+  /// pixels (silhouette refresh, kept misses); -1 on full frames or when unknown.
+  vtkGetMacro(MotionRadius, int);
 
   /// Pixels that hit the surface.
   vtkGetMacro(Hits, vtkTypeInt64);
@@ -68,6 +74,8 @@ public:
     const char* reason, const char* backend);
   /// Filled by the mapper (not for users).
   void SetBackendReason(const char* reason);
+  /// Filled by the mapper (not for users).
+  void SetPredictionDetails(vtkTypeInt64 keptMiss, int motionRadius);
 
 protected:
   vtkPredictionBufferFrameStatistics() = default;
@@ -77,6 +85,8 @@ protected:
   vtkTypeInt64 PixelsFull = 0;
   vtkTypeInt64 PixelsSparse = 0;
   vtkTypeInt64 PixelsLocal = 0;
+  vtkTypeInt64 PixelsKeptMiss = 0;
+  int MotionRadius = -1;
   vtkTypeInt64 Hits = 0;
   vtkTypeInt64 Samples = 0;
   vtkTypeInt64 Cells = 0;

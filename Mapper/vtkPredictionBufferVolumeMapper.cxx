@@ -349,6 +349,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   // Until this frame is rendered the statistics say so: a frame refused below is blank.
   in.stats->SetValues(0, 0, 0, 0, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0, 0, false, "not rendered", "none", in.cpu.name());
   in.stats->SetBackendReason("not rendered");
+  in.stats->SetPredictionDetails(0, -1);
   if (!ren || !vol)
   {
     vtkErrorMacro("Render needs a renderer and a volume.");
@@ -503,6 +504,10 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   req.settings.refinementIterations = this->RefinementIterations;
   req.settings.normalOrder = this->NormalOrder;
   req.settings.sparseOnly = this->SparseOnly;
+  req.settings.refreshMode = this->RefreshMode == ROLLING ? pbvr::RefreshMode::Rolling : pbvr::RefreshMode::Periodic;
+  req.settings.silhouetteVoxels = float(this->SilhouetteThreshold);
+  req.settings.keepMisses = this->KeepMisses;
+  req.settings.certifyLocal = this->CertifyLocal;
   req.settings.intersectionMode =
     this->IntersectionMode == EXACT ? pbvr::IntersectionMode::Exact : pbvr::IntersectionMode::Linear;
   req.volume = desc;
@@ -563,7 +568,10 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   vs.view.prediction.maxPredictionAngleDeg = float(this->MaximumPredictionAngle);
   // Stop rays at the opaque geometry already drawn (volumes render after it).
   vs.opaqueDepth.resize(size_t(width) * size_t(height));
-  if (in.readOpaqueDepth(win, vs, x0, y0, width, height))
+  // A depth buffer with nothing drawn is not passed on: every pixel would look its
+  // depth up for nothing, and kept misses (KeepMisses) would be refused everywhere.
+  if (in.readOpaqueDepth(win, vs, x0, y0, width, height) &&
+    std::any_of(vs.opaqueDepth.begin(), vs.opaqueDepth.end(), [](float z) { return z < 1.0f; }))
     req.opaqueDepth = vs.opaqueDepth.data();
 
   in.cpu.setThreads(this->NumberOfThreads);
@@ -673,6 +681,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     fs.kind == pbvr::FrameKind::Predicted, pbvr::toString(fs.kind), pbvr::toString(fs.invalidation),
     backend->name());
   in.stats->SetBackendReason(backendReason.c_str());
+  in.stats->SetPredictionDetails(vtkTypeInt64(fs.pixels[int(TraversalKind::KeptMiss)]), fs.motionRadius);
 }
 
 vtkImageData* vtkPredictionBufferVolumeMapper::GetPredictionImage(vtkRenderer* ren)
@@ -748,6 +757,10 @@ void vtkPredictionBufferVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "PredictionEnabled: " << this->PredictionEnabled << "\n";
   os << indent << "FullRefreshInterval: " << this->FullRefreshInterval << "\n";
   os << indent << "SparseOnly: " << this->SparseOnly << "\n";
+  os << indent << "RefreshMode: " << (this->RefreshMode == ROLLING ? "rolling" : "periodic") << "\n";
+  os << indent << "SilhouetteThreshold: " << this->SilhouetteThreshold << "\n";
+  os << indent << "KeepMisses: " << this->KeepMisses << "\n";
+  os << indent << "CertifyLocal: " << this->CertifyLocal << "\n";
   os << indent << "KappaMin: " << this->KappaMin << "\n";
   os << indent << "KappaMax: " << this->KappaMax << "\n";
   os << indent << "BrickSize: " << this->BrickSize << "\n";

@@ -52,6 +52,12 @@ public:
     EXACT = 1   ///< the trilinear field along the ray solved as a cubic in each cell
   };
 
+  enum RefreshModes
+  {
+    PERIODIC = 0, ///< the paper: every FullRefreshInterval-th frame is fully traversed
+    ROLLING = 1   ///< each predicted frame fully traverses 1/FullRefreshInterval of the pixels
+  };
+
   enum Backends
   {
     AUTO = 0, ///< CUDA where the build has it and a device exists, else the CPU
@@ -81,6 +87,48 @@ public:
   /// that local traversal cannot see (default 10; 1 = always full).
   vtkSetClampMacro(FullRefreshInterval, int, 1, VTK_INT_MAX);
   vtkGetMacro(FullRefreshInterval, int);
+  ///@}
+
+  ///@{
+  /// How that verification is spread (default PERIODIC). PERIODIC: the paper's whole
+  /// frame every alpha frames, a frame-time spike. ROLLING: every predicted frame fully
+  /// traverses a scattered 1/alpha of the pixels, so each pixel is still verified within
+  /// alpha frames but no frame pays for all of them.
+  vtkSetClampMacro(RefreshMode, int, PERIODIC, ROLLING);
+  vtkGetMacro(RefreshMode, int);
+  void SetRefreshModeToPeriodic() { this->SetRefreshMode(PERIODIC); }
+  void SetRefreshModeToRolling() { this->SetRefreshMode(ROLLING); }
+  ///@}
+
+  ///@{
+  /// Silhouette-aware refresh (default 0: off). A predicted pixel with a neighbour,
+  /// within the distance anything on screen moved since the last frame, that was
+  /// predicted nearer by more than SilhouetteThreshold voxels is fully traversed: it lies
+  /// next to a depth edge, where a nearer surface can move over the predicted one (paper
+  /// Fig. 5).
+  vtkSetClampMacro(SilhouetteThreshold, double, 0.0, VTK_DOUBLE_MAX);
+  vtkGetMacro(SilhouetteThreshold, double);
+  ///@}
+
+  ///@{
+  /// Keep predicted misses (default off). A pixel that missed the surface last frame,
+  /// with no hit within the distance anything on screen moved since, misses again
+  /// without a traversal: a surface can only reach its ray by moving across the screen.
+  /// The refresh verifies these pixels like the others. Not applied while opaque
+  /// geometry shares the view.
+  vtkSetMacro(KeepMisses, bool);
+  vtkGetMacro(KeepMisses, bool);
+  vtkBooleanMacro(KeepMisses, bool);
+  ///@}
+
+  ///@{
+  /// Certified local traversal (default off). After local traversal finds a hit, the ray
+  /// in front of what it searched is searched too, sparsely and skipping the bricks that
+  /// cannot hold the isovalue, so a nearer surface that moved over the predicted one is
+  /// found in the same frame instead of at the next refresh.
+  vtkSetMacro(CertifyLocal, bool);
+  vtkGetMacro(CertifyLocal, bool);
+  vtkBooleanMacro(CertifyLocal, bool);
   ///@}
 
   ///@{
@@ -210,6 +258,10 @@ protected:
   bool PredictionEnabled = true;
   bool SparseOnly = false;
   int FullRefreshInterval = 10;
+  int RefreshMode = PERIODIC;
+  double SilhouetteThreshold = 0.0;
+  bool KeepMisses = false;
+  bool CertifyLocal = false;
   double KappaMin = 0.1;
   double KappaMax = 0.3;
   int BrickSize = 8;

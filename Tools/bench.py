@@ -250,7 +250,8 @@ class Mode:
             self.stats.append({
                 "ms": s.GetFrameTimeMs(), "kind": s.GetFrameKind(), "samples": s.GetSamples(),
                 "none": s.GetPixelsNone(), "full": s.GetPixelsFull(), "sparse": s.GetPixelsSparse(),
-                "local": s.GetPixelsLocal(), "hits": s.GetHits(), "cells": s.GetCells(),
+                "local": s.GetPixelsLocal(), "kept_miss": s.GetPixelsKeptMiss(), "motion_px": s.GetMotionRadius(),
+                "hits": s.GetHits(), "cells": s.GetCells(),
                 "bricks_skipped": s.GetBricksSkipped(), "buffer_bytes": s.GetBufferBytes()})
             self.kind = s.GetFrameKind()
             return s.GetFrameTimeMs(), wall
@@ -371,7 +372,7 @@ def summarize_times(mode):
         s = mode.stats[1:] or mode.stats
         pixels = mode.size * mode.size
         out["samples_per_pixel"] = float(np.mean([x["samples"] for x in s]) / pixels)
-        out["pixels_by_kind"] = {k: float(np.mean([x[k] for x in s])) for k in ("none", "full", "sparse", "local")}
+        out["pixels_by_kind"] = {k: float(np.mean([x[k] for x in s])) for k in ("none", "full", "sparse", "local", "kept_miss")}
         out["bricks_skipped"] = float(np.mean([x["bricks_skipped"] for x in s]))
         out["cells_per_frame"] = float(np.mean([x["cells"] for x in s]))
         out["hits_per_frame"] = float(np.mean([x["hits"] for x in s]))

@@ -53,6 +53,51 @@ void blankView(const FrameRequest& r, View& view)
   view.prediction.invalidate(InvalidationReason::Requested);
 }
 
+int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 boxHi, int width, int height, int cap)
+{
+  float most = 0.0f;
+  for (int i = 0; i < 27; ++i)
+  {
+    const glm::vec4 p(0.5f * float(i % 3) * boxHi.x, 0.5f * float((i / 3) % 3) * boxHi.y, 0.5f * float(i / 9) * boxHi.z, 1.0f);
+    const glm::vec4 a = from * p, b = to * p;
+    if (!(a.w > 0.0f) || !(b.w > 0.0f))
+      return -1;
+    const float dx = 0.5f * float(width) * (a.x / a.w - b.x / b.w);
+    const float dy = 0.5f * float(height) * (a.y / a.w - b.y / b.w);
+    most = std::max(most, std::sqrt(dx * dx + dy * dy));
+  }
+  const float bound = 1.25f * most + 1.0f;
+  return bound <= float(cap) ? int(std::ceil(bound)) : -1;
+}
+
+void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int height, glm::ivec2& lo, glm::ivec2& hi)
+{
+  lo = glm::ivec2(0);
+  hi = glm::ivec2(width - 1, height - 1);
+  glm::vec2 a(kFar), b(-kFar);
+  for (int i = 0; i < 8; ++i)
+  {
+    const glm::vec4 c = indexToClip * glm::vec4(i & 1 ? boxHi.x : 0.0f, i & 2 ? boxHi.y : 0.0f, i & 4 ? boxHi.z : 0.0f, 1.0f);
+    // Behind the eye, or so near its plane that the projection is unreliable.
+    if (!(c.w > 1e-6f * (std::fabs(c.x) + std::fabs(c.y) + std::fabs(c.z))))
+      return;
+    // Pixel x covers ndc [2x/w - 1, 2(x+1)/w - 1): pixel coordinate = (ndc + 1) w / 2.
+    const glm::vec2 px((c.x / c.w + 1.0f) * 0.5f * float(width), (c.y / c.w + 1.0f) * 0.5f * float(height));
+    a = glm::min(a, px);
+    b = glm::max(b, px);
+  }
+  const glm::vec2 limit(float(width - 1), float(height - 1));
+  const glm::vec2 fl = glm::clamp(glm::floor(a) - 2.0f, glm::vec2(-1.0f), limit + 1.0f);
+  const glm::vec2 fh = glm::clamp(glm::floor(b) + 2.0f, glm::vec2(-1.0f), limit + 1.0f);
+  lo = glm::max(glm::ivec2(fl), glm::ivec2(0));
+  hi = glm::min(glm::ivec2(fh), glm::ivec2(width - 1, height - 1));
+  if (fh.x < 0.0f || fh.y < 0.0f || fl.x > limit.x || fl.y > limit.y)
+  {
+    lo = glm::ivec2(1);
+    hi = glm::ivec2(0); // the box is off screen: no pixel sees it
+  }
+}
+
 Status validate(const FrameRequest& r)
 {
   const VolumeDesc& v = r.volume;
@@ -66,7 +111,7 @@ Status validate(const FrameRequest& r)
   const TraversalSettings& s = r.settings;
   if (s.fullRefreshInterval < 1 || !(s.kappaMin > 0.0f) || !(s.kappaMax >= s.kappaMin) ||
     !std::isfinite(s.kappaMax) || s.brickSize < 1 || s.refinementIterations < 0 || s.refinementIterations > 30 ||
-    (s.normalOrder != 2 && s.normalOrder != 4) || r.shading.lightCount < 0 || r.shading.lightCount > kMaxLights ||
+    (s.normalOrder != 2 && s.normalOrder != 4) || !(s.silhouetteVoxels >= 0.0f) || (s.refreshMode != RefreshMode::Periodic && s.refreshMode != RefreshMode::Rolling) || r.shading.lightCount < 0 || r.shading.lightCount > kMaxLights ||
     !std::isfinite(r.isovalue))
     return Status::InvalidSettings;
   return Status::Ok;
@@ -93,6 +138,8 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   const PredictionKey key = predictionKeyOf(r);
   const size_t n = size_t(r.width) * size_t(r.height);
   FramePlan plan;
+  glm::mat4 lastCamera;
+  const bool hadCamera = view.prediction.lastCamera(lastCamera);
   try
   {
     plan = view.prediction.beginFrame(key, camera, r.still);
@@ -112,11 +159,17 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   params.settings = r.settings;
   params.shading = r.shading;
   params.fullFrame = plan.fullFrame;
+  params.refreshPhase = plan.refreshPhase;
+  screenBoxOf(camera.indexToClip, glm::vec3(r.volume.dims - 1), r.width, r.height, params.boxLo, params.boxHi);
+  params.motionRadius = !plan.fullFrame && hadCamera ? screenMotionPixels(lastCamera, camera.indexToClip,
+                                                         glm::vec3(r.volume.dims - 1), r.width, r.height)
+                                                     : -1;
   params.opaqueDepth = r.opaqueDepth;
 
   stats.kind = plan.kind;
   stats.invalidation = plan.invalidation;
   stats.frameIndex = view.prediction.frameIndex();
+  stats.motionRadius = params.motionRadius;
   stats.bufferBytes = view.prediction.bytes() + view.rgba.size() + view.depth.size() * sizeof(float) +
     view.traversal.size() + bricks.bytes();
   return Status::Ok;

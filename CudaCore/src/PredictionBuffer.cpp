@@ -118,11 +118,17 @@ FramePlan PredictionBuffer::beginFrame(const PredictionKey& key, const Camera& c
     plan.kind = FrameKind::FullDisabled;
   else if (still || sameCamera)
     plan.kind = FrameKind::FullStill;
-  else if (framesSinceFull_ >= key.settings.fullRefreshInterval - 1)
+  else if (key.settings.refreshMode == RefreshMode::Periodic &&
+    framesSinceFull_ >= key.settings.fullRefreshInterval - 1)
     plan.kind = FrameKind::FullPeriodic;
   else
     plan.kind = FrameKind::Predicted;
   plan.fullFrame = plan.kind != FrameKind::Predicted;
+  if (!plan.fullFrame && key.settings.refreshMode == RefreshMode::Rolling)
+  {
+    plan.refreshPhase = rollingPhase_;
+    rollingPhase_ = (rollingPhase_ + 1) % key.settings.fullRefreshInterval;
+  }
 
   key_ = key;
   hasKey_ = true;

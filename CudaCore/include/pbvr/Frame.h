@@ -28,6 +28,24 @@ struct TraversalSettings
   /// Sparse traversal for every ray that needs a search (no full traversal, no local):
   /// the benchmark's "sparse-only" mode, the paper's fast but lossy baseline.
   bool sparseOnly = false;
+  /// How the prediction is verified by full traversal every alpha frames: the paper's
+  /// whole frame at once (a frame-time spike), or 1/alpha of the pixels every predicted
+  /// frame, each pixel in turn (RefreshMode).
+  RefreshMode refreshMode = RefreshMode::Periodic;
+  /// Silhouette-aware refresh: a predicted pixel with a neighbour within the frame's
+  /// screen motion (FrameParams::motionRadius) whose predicted t is nearer by more than
+  /// this many voxels is fully traversed: a nearer surface moving over a farther one
+  /// (Fig. 5) arrives from such a neighbour. 0 turns it off.
+  float silhouetteVoxels = 0.0f;
+  /// A pixel predicted to miss the surface keeps the miss without a traversal when no
+  /// pixel within the frame's screen motion was predicted to hit: a surface can only enter
+  /// its ray by moving across the screen from one of them. Not used near opaque geometry
+  /// (which, moving away, may uncover more of the ray) or when the motion is unknown.
+  bool keepMisses = false;
+  /// Certified local traversal: after local traversal finds a hit, the part of the ray
+  /// in front of what its walks covered is searched too (sparsely; bricks that cannot
+  /// hold the isovalue cost no sample), so a nearer surface is found at once (Fig. 5).
+  bool certifyLocal = false;
 };
 
 /// The camera as the per-pixel code needs it, in index space (see makeCamera).
@@ -62,6 +80,18 @@ inline Camera makeCamera(const glm::dmat4& indexToWorld, const glm::dmat4& world
   return c;
 }
 
+/// The rolling refresh's phase of pixel (x, y) for alpha phases: a fixed hash, so each
+/// pixel is fully traversed once every alpha predicted frames and the pixels of one
+/// phase are scattered over the image rather than in bands.
+PBVR_HOSTDEV inline int refreshPhaseOf(int x, int y, int alpha)
+{
+  uint32_t h = uint32_t(x) * 0x9E3779B1u ^ uint32_t(y) * 0x85EBCA77u;
+  h ^= h >> 15;
+  h *= 0x2C1B3C6Du;
+  h ^= h >> 12;
+  return int(h % uint32_t(alpha));
+}
+
 struct FrameParams
 {
   int width = 0, height = 0;
@@ -70,6 +100,11 @@ struct FrameParams
   TraversalSettings settings;
   ShadingParams shading;
   bool fullFrame = true;               ///< every ray by full traversal this frame
+  int refreshPhase = -1;               ///< rolling refresh: pixels of this phase are fully traversed
+  int motionRadius = -1;               ///< bound on any surface point's move since the last frame, pixels; -1 unknown
+  /// Pixels outside [boxLo, boxHi] (inclusive) cannot see the volume's box: they are
+  /// missed without generating a ray (see screenBoxOf). Default: the whole screen.
+  glm::ivec2 boxLo{ 0 }, boxHi{ 1 << 30 };
   const float* opaqueDepth = nullptr;  ///< window depth of opaque geometry per pixel, or null
 };
 
@@ -118,16 +153,59 @@ PBVR_HOSTDEV inline PixelRay makePixelRay(const FrameParams& p, glm::ivec3 dims,
   // near plane, so a pixel's t does not jump when the clipping range is reset.
   const glm::vec3& e = p.camera.eye;
   r.ray.origin = p.camera.parallel ? pn + glm::dot(e - pn, r.ray.dir) * r.ray.dir : e;
-  float tNear = fmaxf(0.0f, glm::dot(pn - r.ray.origin, r.ray.dir));
+  float tNear = maxf(glm::dot(pn - r.ray.origin, r.ray.dir), 0.0f);
   float tFar = glm::dot(pf - r.ray.origin, r.ray.dir);
   if (p.opaqueDepth)
   {
     const float z = p.opaqueDepth[int64_t(y) * p.width + x];
     if (z < 1.0f)
-      tFar = fminf(tFar, glm::dot(unproject(p.camera.clipToIndex, nx, ny, 2.0f * z - 1.0f) - r.ray.origin, r.ray.dir));
+      tFar = minf(glm::dot(unproject(p.camera.clipToIndex, nx, ny, 2.0f * z - 1.0f) - r.ray.origin, r.ray.dir), tFar);
   }
   r.span = intersectBox(r.ray, glm::vec3(0.0f), glm::vec3(dims - 1), tNear, tFar);
   return r;
+}
+
+/// Direction k (0..7) of the neighbourhood star: row, column and diagonals.
+PBVR_HOSTDEV inline glm::ivec2 starDirection(int k)
+{
+  const int x = k < 2 ? 1 - 2 * k : (k < 4 ? 0 : (k < 6 ? 1 : -1));
+  const int y = k < 2 ? 0 : (k < 4 ? 5 - 2 * k : (k % 2 ? -1 : 1));
+  return { x, y };
+}
+
+/// Whether a pixel at most `radius` pixels from (x, y) along its row, column or diagonals
+/// was predicted to hit nearer than `tLimit`. A star, not a disc: 8 reads per pixel of
+/// radius, against a full traversal's hundreds; what slips between its arms is verified
+/// by the next refresh.
+PBVR_HOSTDEV inline bool predictedHitNear(const float* prediction, int width, int height, int x, int y, int radius,
+  float tLimit)
+{
+  for (int d = 1; d <= radius; ++d)
+    for (int k = 0; k < 8; ++k)
+    {
+      const int xs = x + d * starDirection(k).x, ys = y + d * starDirection(k).y;
+      if (xs < 0 || xs >= width || ys < 0 || ys >= height)
+        continue;
+      const float t = prediction[int64_t(ys) * width + xs];
+      if (t >= 0.0f && t < tLimit)
+        return true;
+    }
+  return false;
+}
+
+/// Whether opaque geometry covers (x, y) or a pixel of its star of `radius`.
+PBVR_HOSTDEV inline bool opaqueNear(const float* opaqueDepth, int width, int height, int x, int y, int radius)
+{
+  if (opaqueDepth[int64_t(y) * width + x] < 1.0f)
+    return true;
+  for (int d = 1; d <= radius; ++d)
+    for (int k = 0; k < 8; ++k)
+    {
+      const int xs = x + d * starDirection(k).x, ys = y + d * starDirection(k).y;
+      if (xs >= 0 && xs < width && ys >= 0 && ys < height && opaqueDepth[int64_t(ys) * width + xs] < 1.0f)
+        return true;
+    }
+  return false;
 }
 
 /// Algorithm 1 for pixel (x, y).
@@ -137,15 +215,40 @@ PBVR_HOSTDEV PixelResult renderPixel(
 {
   using Real = typename V::Real;
   const int64_t i = int64_t(y) * p.width + x;
+  PixelResult res;
+  if (x < p.boxLo.x || y < p.boxLo.y || x > p.boxHi.x || y > p.boxHi.y)
+  {
+    if (out.traversal)
+      out.traversal[i] = uint8_t(TraversalKind::None);
+    if (out.predictionOut)
+      out.predictionOut[i] = kMissBox;
+    if (out.rgba)
+      out.rgba[4 * i] = out.rgba[4 * i + 1] = out.rgba[4 * i + 2] = out.rgba[4 * i + 3] = 0;
+    if (out.depth)
+      out.depth[i] = 1.0f;
+    return res;
+  }
   const PixelRay pr = makePixelRay(p, vol.dims, x, y);
   const float predicted = p.fullFrame || !out.predictionIn ? kNoInfo : out.predictionIn[i];
-  PixelResult res;
   res.kind = chooseTraversal(predictionState(predicted), !pr.span.empty(), p.fullFrame);
-  if (p.settings.sparseOnly && res.kind != TraversalKind::None)
+  const TraversalSettings& s = p.settings;
+  if (res.kind != TraversalKind::None && res.kind != TraversalKind::Full)
+  {
+    const int r = p.motionRadius;
+    if (p.refreshPhase >= 0 && refreshPhaseOf(x, y, s.fullRefreshInterval) == p.refreshPhase)
+      res.kind = TraversalKind::Full;
+    else if (res.kind == TraversalKind::Local && s.silhouetteVoxels > 0.0f && r > 0 &&
+      predictedHitNear(out.predictionIn, p.width, p.height, x, y, r, predicted - s.silhouetteVoxels))
+      res.kind = TraversalKind::Full;
+    else if (res.kind == TraversalKind::Sparse && s.keepMisses && r > 0 &&
+      !predictedHitNear(out.predictionIn, p.width, p.height, x, y, r, kFar) &&
+      !(p.opaqueDepth && opaqueNear(p.opaqueDepth, p.width, p.height, x, y, r)))
+      res.kind = TraversalKind::KeptMiss;
+  }
+  if (s.sparseOnly && res.kind != TraversalKind::None)
     res.kind = TraversalKind::Sparse;
 
   const Real iso = Real(p.isovalue);
-  const TraversalSettings& s = p.settings;
   TraversalResult hit;
   switch (res.kind)
   {
@@ -156,7 +259,8 @@ PBVR_HOSTDEV PixelResult renderPixel(
       hit = sparseTraversal(vol, grid, pr.ray, pr.span, iso, s.refinementIterations, res.counters);
       break;
     case TraversalKind::Local:
-      hit = localTraversal(vol, grid, pr.ray, pr.span, predicted, iso, s.refinementIterations, res.counters);
+      hit = localTraversal(
+        vol, grid, pr.ray, pr.span, predicted, iso, s.refinementIterations, res.counters, s.certifyLocal);
       break;
     default: break;
   }

@@ -32,12 +32,20 @@ PBVR_HOSTDEV inline PredictionState predictionState(float d)
   return PredictionState::NoInfo; // kNoInfo, and any value that is none of the above (NaN)
 }
 
+/// How the periodic verification by full traversal (4.4) is spread over frames.
+enum class RefreshMode : uint8_t
+{
+  Periodic, ///< the paper: every alpha-th frame is fully traversed
+  Rolling   ///< every predicted frame fully traverses the pixels of one of alpha phases
+};
+
 enum class TraversalKind : uint8_t
 {
   None,   ///< no traversal: the ray misses the box
   Full,
   Sparse,
   Local,
+  KeptMiss, ///< predicted miss kept without a traversal (TraversalSettings::keepMisses)
   Count
 };
 

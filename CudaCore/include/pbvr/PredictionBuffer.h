@@ -26,7 +26,7 @@ enum class InvalidationReason : uint8_t
 enum class FrameKind : uint8_t
 {
   Predicted,       ///< Algorithm 1 with the previous frame's buffer
-  FullPeriodic,    ///< every alpha-th frame (4.4)
+  FullPeriodic,    ///< every alpha-th frame (4.4), RefreshMode::Periodic
   FullStill,       ///< the camera did not move (4.2)
   FullInvalidated, ///< the buffer holds no information
   FullDisabled     ///< prediction switched off
@@ -48,6 +48,7 @@ struct PredictionKey
 struct FramePlan
 {
   bool fullFrame = true;
+  int refreshPhase = -1; ///< rolling refresh: the phase whose pixels are fully traversed, or -1
   FrameKind kind = FrameKind::FullInvalidated;
   InvalidationReason invalidation = InvalidationReason::None;
 };
@@ -73,6 +74,12 @@ public:
   int height() const { return height_; }
   size_t bytes() const { return (halves_[0].size() + halves_[1].size()) * sizeof(float); }
   uint64_t frameIndex() const { return frames_; }
+  /// The index-to-clip matrix of the last planned frame; false before the first.
+  bool lastCamera(glm::mat4& indexToClip) const
+  {
+    indexToClip = lastIndexToClip_;
+    return hasCamera_;
+  }
 
 private:
   std::vector<float> halves_[2];
@@ -83,6 +90,7 @@ private:
   glm::mat4 lastIndexToClip_{ 0.0f };
   glm::vec3 lastViewDir_{ 0.0f };
   int framesSinceFull_ = 0;
+  int rollingPhase_ = 0;
   bool lastFull_ = true;
   uint64_t frames_ = 0;
   InvalidationReason pending_ = InvalidationReason::FirstFrame;

@@ -48,8 +48,9 @@ PBVR_HOSTDEV inline Interval intersectBox(const Ray& ray, glm::vec3 lo, glm::vec
       ta = tb;
       tb = s;
     }
-    r.t0 = fmaxf(r.t0, ta);
-    r.t1 = fminf(r.t1, tb);
+    // A NaN bound (0 * inf from a denormal direction) leaves the interval as it was.
+    r.t0 = maxf(ta, r.t0);
+    r.t1 = minf(tb, r.t1);
   }
   return r.empty() ? Interval{} : r;
 }

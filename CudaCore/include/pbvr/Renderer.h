@@ -43,6 +43,7 @@ struct FrameStatistics
   FrameKind kind = FrameKind::FullInvalidated;
   InvalidationReason invalidation = InvalidationReason::None;
   uint64_t frameIndex = 0;
+  int motionRadius = -1;      ///< the screen-motion bound the predicted pixels used, pixels; -1 none
   size_t bufferBytes = 0;     ///< prediction buffer + output images + bricks
 };
 
@@ -110,6 +111,19 @@ inline Camera cameraOf(const FrameRequest& r)
 /// the frame with the view's prediction buffer and fills `params`.
 Status prepareFrame(const FrameRequest& request, VolumeBricks& bricks, View& view, FrameParams& params,
   FrameStatistics& stats);
+
+/// A bound, in pixels, on how far any point of the box [0, boxHi] moved on a width x
+/// height screen from camera `from` to camera `to`: the largest move of the box's corners,
+/// face centres and centre, times 1.25, plus one pixel. A projective map moves interior
+/// points less than the extreme ones in every ordinary view; the margin covers the rest.
+/// -1 when a point is behind either camera (the bound would be meaningless) or the
+/// bound exceeds `cap`.
+int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 boxHi, int width, int height, int cap = 32);
+
+/// The pixels that can see the box [0, boxHi]: the bounding rectangle of its corners'
+/// projections, widened by two pixels for rounding, into lo and hi (inclusive). Leaves
+/// the whole screen when a corner is not in front of the camera.
+void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int height, glm::ivec2& lo, glm::ivec2& hi);
 
 /// Validation alone (also used by callers that want the message before rendering).
 Status validate(const FrameRequest& request);

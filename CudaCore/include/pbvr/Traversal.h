@@ -432,10 +432,13 @@ constexpr float kLocalPivotOffset = 0.05f;
 /// backward walk is completed down to tp - D before the forward crossing is accepted
 /// (brick boundaries shorten steps, so the two walks need not have covered the same
 /// distance). A nearer surface further toward the eye than that is not seen (the
-/// configuration of Fig. 5); the periodic full traversal repairs it.
+/// configuration of Fig. 5) and waits for the periodic full traversal, unless `certify`
+/// is set: then the ray from the span's start to where the backward walk stopped is
+/// searched by a sparse walk, which takes no sample in bricks that cannot hold the
+/// isovalue, and a crossing it finds (nearer than the local hit) replaces the local hit.
 template <class V>
 PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid, const Ray& ray, Interval span,
-  float tPredicted, typename V::Real iso, int refineIterations, TraversalCounters& n)
+  float tPredicted, typename V::Real iso, int refineIterations, TraversalCounters& n, bool certify = false)
 {
   using Real = typename V::Real;
   if (span.empty())
@@ -452,7 +455,9 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
   back.begin(ray, grid, tp, span.t0, -1.0f);
   fwd.begin(ray, grid, tp, span.t1, 1.0f);
   bool shared = false;
-  while (!back.done || !fwd.done)
+  Bracket<Real> found;
+  bool hasFound = false;
+  while (!hasFound && (!back.done || !fwd.done))
   {
     Bracket<Real> bb, bf;
     const bool backStepped = back.step(vol, grid, ray, iso, bb, n);
@@ -467,17 +472,38 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
       }
     }
     if (backStepped && containsIso(bb.fa, bb.fb, Real(0)))
-      return { refineBisection(vol, ray, bb, iso, refineIterations, n), true };
-    if (fwd.step(vol, grid, ray, iso, bf, n) && containsIso(bf.fa, bf.fb, Real(0)))
     {
+      found = bb;
+      hasFound = true;
+    }
+    else if (fwd.step(vol, grid, ray, iso, bf, n) && containsIso(bf.fa, bf.fb, Real(0)))
+    {
+      found = bf;
+      hasFound = true;
       const float reach = tp - (bf.tb - tp);
       while (!back.done && back.t > reach)
         if (back.step(vol, grid, ray, iso, bb, n) && containsIso(bb.fa, bb.fb, Real(0)))
-          return { refineBisection(vol, ray, bb, iso, refineIterations, n), true };
-      return { refineBisection(vol, ray, bf, iso, refineIterations, n), true };
+        {
+          found = bb;
+          break;
+        }
     }
   }
-  return {};
+  if (!hasFound)
+    return {};
+  if (certify && !back.done && back.t > span.t0)
+  {
+    SparseWalk<V> front;
+    front.begin(ray, grid, span.t0, back.t, 1.0f);
+    Bracket<Real> b;
+    while (front.step(vol, grid, ray, iso, b, n))
+      if (containsIso(b.fa, b.fb, Real(0)))
+      {
+        found = b;
+        break;
+      }
+  }
+  return { refineBisection(vol, ray, found, iso, refineIterations, n), true };
 }
 
 } // namespace pbvr
