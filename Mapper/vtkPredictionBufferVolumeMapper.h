@@ -90,7 +90,7 @@ public:
   ///@}
 
   ///@{
-  /// How that verification is spread (default PERIODIC). PERIODIC: the paper's whole
+  /// How that verification is spread (default ROLLING). PERIODIC: the paper's whole
   /// frame every alpha frames, a frame-time spike. ROLLING: every predicted frame fully
   /// traverses a scattered 1/alpha of the pixels, so each pixel is still verified within
   /// alpha frames but no frame pays for all of them.
@@ -111,7 +111,7 @@ public:
   ///@}
 
   ///@{
-  /// Keep predicted misses (default off). A pixel that missed the surface last frame,
+  /// Keep predicted misses (default on). A pixel that missed the surface last frame,
   /// with no hit within the distance anything on screen moved since, misses again
   /// without a traversal: a surface can only reach its ray by moving across the screen.
   /// The refresh verifies these pixels like the others. Not applied while opaque
@@ -122,7 +122,7 @@ public:
   ///@}
 
   ///@{
-  /// Certified local traversal (default off). After local traversal finds a hit, the ray
+  /// Certified local traversal (default on). After local traversal finds a hit, the ray
   /// in front of what it searched is searched too, sparsely and skipping the bricks that
   /// cannot hold the isovalue, so a nearer surface that moved over the predicted one is
   /// found in the same frame instead of at the next refresh.
@@ -258,10 +258,10 @@ protected:
   bool PredictionEnabled = true;
   bool SparseOnly = false;
   int FullRefreshInterval = 10;
-  int RefreshMode = PERIODIC;
+  int RefreshMode = ROLLING;
   double SilhouetteThreshold = 0.0;
-  bool KeepMisses = false;
-  bool CertifyLocal = false;
+  bool KeepMisses = true;
+  bool CertifyLocal = true;
   double KappaMin = 0.1;
   double KappaMax = 0.3;
   int BrickSize = 8;

@@ -10,6 +10,7 @@ add_executable(pbvrCoreTests
   NormalsTest.cpp
   PredictionTest.cpp
   RayTest.cpp
+  RefreshTest.cpp
   RefinementTest.cpp
   RendererTest.cpp
   ShadingTest.cpp

@@ -173,8 +173,10 @@ TEST(Prediction, AFullFrameEveryAlphaFramesAndOnStillCameras)
     {
       FrameRequest r = s.request(0.5 * f);
       r.settings.fullRefreshInterval = alpha;
+      r.settings.refreshMode = RefreshMode::Periodic;
       const FramePlan plan = pb.beginFrame(predictionKeyOf(r), cameraOf(r), false);
       pb.endFrame();
+      EXPECT_EQ(plan.refreshPhase, -1);
       // Frame 0 has no information; then one full frame in every alpha.
       const bool wantFull = f % alpha == 0;
       EXPECT_EQ(plan.fullFrame, wantFull) << "alpha " << alpha << " frame " << f;

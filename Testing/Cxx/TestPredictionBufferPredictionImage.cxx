@@ -25,6 +25,10 @@ int TestPredictionBufferPredictionImage(int argc, char* argv[])
   scene.Mapper->SetInputConnection(reader->GetOutputPort());
   scene.Renderer->SetBackground(0.0, 0.0, 0.0); // VTK's default: this window is not tested
   vtkPredictionBufferVolumeMapper* mapper = scene.Mapper;
+  // The paper's buffer states (the baseline image): every predicted miss searched again.
+  mapper->SetRefreshModeToPeriodic();
+  mapper->CertifyLocalOff();
+  mapper->KeepMissesOff();
   vtkRenderer* renderer = scene.Renderer;
   vtkRenderWindow* window = scene.Window;
   renderer->ResetCamera();

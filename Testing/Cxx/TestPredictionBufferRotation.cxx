@@ -2,7 +2,9 @@
 // degree each, rendered by a mapper with the prediction on and by one with it off (every
 // frame full, the reference). Per frame: the mismatch % of the hit masks and the depth
 // error in voxels; and the statistics must show local and sparse traversal in the
-// predicted frames and a full frame every FullRefreshInterval frames.
+// predicted frames and a full frame every FullRefreshInterval frames. The predicting
+// mapper runs the paper's algorithm (periodic refresh, uncertified local traversal);
+// the defaults' certification is tested in the core (CertifiedLocalFindsTheNearerSurface).
 //
 // Both mappers solve full traversal's hits EXACTly, so the reference is the first root of
 // the trilinear field along each ray. Then every prediction error is one of two kinds,
@@ -67,6 +69,11 @@ int Rotate(const Case& c)
   full.Mapper->PredictionEnabledOff();
   predicted.Mapper->SetIntersectionModeToExact();
   full.Mapper->SetIntersectionModeToExact();
+  // The paper's algorithm, whose errors this test characterises: periodic full frames,
+  // no certification, every predicted miss searched again.
+  predicted.Mapper->SetRefreshModeToPeriodic();
+  predicted.Mapper->CertifyLocalOff();
+  predicted.Mapper->KeepMissesOff();
   SetObliqueCamera(predicted.Renderer, image);
   full.Renderer->GetActiveCamera()->DeepCopy(predicted.Renderer->GetActiveCamera());
   const int interval = predicted.Mapper->GetFullRefreshInterval();

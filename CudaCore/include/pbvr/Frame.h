@@ -31,7 +31,7 @@ struct TraversalSettings
   /// How the prediction is verified by full traversal every alpha frames: the paper's
   /// whole frame at once (a frame-time spike), or 1/alpha of the pixels every predicted
   /// frame, each pixel in turn (RefreshMode).
-  RefreshMode refreshMode = RefreshMode::Periodic;
+  RefreshMode refreshMode = RefreshMode::Rolling;
   /// Silhouette-aware refresh: a predicted pixel with a neighbour within the frame's
   /// screen motion (FrameParams::motionRadius) whose predicted t is nearer by more than
   /// this many voxels is fully traversed: a nearer surface moving over a farther one
@@ -41,11 +41,11 @@ struct TraversalSettings
   /// pixel within the frame's screen motion was predicted to hit: a surface can only enter
   /// its ray by moving across the screen from one of them. Not used near opaque geometry
   /// (which, moving away, may uncover more of the ray) or when the motion is unknown.
-  bool keepMisses = false;
+  bool keepMisses = true;
   /// Certified local traversal: after local traversal finds a hit, the part of the ray
   /// in front of what its walks covered is searched too (sparsely; bricks that cannot
   /// hold the isovalue cost no sample), so a nearer surface is found at once (Fig. 5).
-  bool certifyLocal = false;
+  bool certifyLocal = true;
 };
 
 /// The camera as the per-pixel code needs it, in index space (see makeCamera).

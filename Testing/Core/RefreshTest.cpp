@@ -1,0 +1,231 @@
+// The means of issue 8 that change which pixels are searched how: the rolling refresh,
+// certified local traversal, kept misses (with the screen-motion bound they rely on)
+// and the screen rectangle outside of which no ray is generated.
+#include "TestFields.h"
+
+#include "pbvr/Renderer.h"
+#include "pbvr/Traversal.h"
+#include "pbvr/VolumeBricks.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+using namespace pbvr;
+
+namespace
+{
+
+// A sphere off the volume's centre: orbiting the volume, it sweeps across the screen,
+// so surfaces enter rays that missed them the frame before.
+struct OffCentreScene
+{
+  glm::ivec3 dims{ 48 };
+  std::vector<float> data = test::sampleGrid<float>(dims, test::SphereField{ glm::dvec3(16.0, 23.5, 30.0) });
+  VolumeDesc vol = test::describe(data, dims);
+  glm::dvec3 centre{ 23.5 };
+
+  FrameRequest request(double degrees, int size = 96) const
+  {
+    return test::lookAtRequest(vol, test::orbitEye(centre, 120.0, degrees), centre, size, size, 10.0);
+  }
+};
+
+int count(const View& v, TraversalKind k)
+{
+  return int(std::count(v.traversal.begin(), v.traversal.end(), uint8_t(k)));
+}
+
+} // namespace
+
+TEST(Refresh, RollingRefreshVerifiesEveryPixelOnceInAlphaFramesWithoutFullFrames)
+{
+  const OffCentreScene s;
+  for (int alpha : { 3, 10 })
+  {
+    CpuRenderer cpu(1);
+    VolumeBricks bricks;
+    View view;
+    FrameStatistics st;
+    std::vector<int> fullCount(96 * 96, 0), boxFrames(96 * 96, 0);
+    for (int f = 0; f <= 2 * alpha; ++f)
+    {
+      FrameRequest r = s.request(0.5 * f);
+      r.settings.fullRefreshInterval = alpha;
+      r.settings.refreshMode = RefreshMode::Rolling;
+      r.settings.keepMisses = false; // every pixel that enters the box is searched
+      ASSERT_EQ(cpu.render(r, bricks, view, st), Status::Ok);
+      EXPECT_EQ(st.kind, f == 0 ? FrameKind::FullInvalidated : FrameKind::Predicted) << "frame " << f;
+      if (f == 0 || f > alpha)
+        continue;
+      // Frames 1..alpha hold every phase once.
+      for (size_t i = 0; i < fullCount.size(); ++i)
+      {
+        fullCount[i] += view.traversal[i] == uint8_t(TraversalKind::Full);
+        boxFrames[i] += view.traversal[i] != uint8_t(TraversalKind::None);
+      }
+      // A phase is about 1/alpha of the pixels, not a band or nothing.
+      const double share = double(st.pixels[int(TraversalKind::Full)]) /
+        double(st.pixels[int(TraversalKind::Full)] + st.pixels[int(TraversalKind::Local)] +
+          st.pixels[int(TraversalKind::Sparse)]);
+      EXPECT_GT(share, 0.5 / alpha) << "alpha " << alpha << " frame " << f;
+      EXPECT_LT(share, 1.5 / alpha + 0.02) << "alpha " << alpha << " frame " << f;
+    }
+    int inBoxEveryFrame = 0;
+    for (size_t i = 0; i < fullCount.size(); ++i)
+      if (boxFrames[i] == alpha)
+      {
+        ++inBoxEveryFrame;
+        EXPECT_GE(fullCount[i], 1) << "pixel " << i << " never verified, alpha " << alpha;
+      }
+    EXPECT_GT(inBoxEveryFrame, 2000);
+  }
+}
+
+TEST(Refresh, PeriodicModeKeepsThePapersFullFrames)
+{
+  const OffCentreScene s;
+  CpuRenderer cpu(1);
+  VolumeBricks bricks;
+  View view;
+  FrameStatistics st;
+  for (int f = 0; f <= 10; ++f)
+  {
+    FrameRequest r = s.request(0.5 * f);
+    r.settings.refreshMode = RefreshMode::Periodic;
+    r.settings.fullRefreshInterval = 5;
+    ASSERT_EQ(cpu.render(r, bricks, view, st), Status::Ok);
+    const bool full = f % 5 == 0;
+    EXPECT_EQ(st.kind != FrameKind::Predicted, full) << "frame " << f;
+    // Predicted frames fully traverse only the rays that newly enter the box, along its
+    // outline (24 to 33 of 9216 pixels here), not a rolling share (about 1800).
+    if (!full)
+      EXPECT_LT(count(view, TraversalKind::Full), 100) << "frame " << f;
+  }
+}
+
+// Fig. 5: two slabs along z, the far one predicted. Uncertified local traversal finds
+// the far slab again; certified, it finds the near one in the same frame.
+TEST(Refresh, CertifiedLocalFindsTheNearerSurface)
+{
+  const glm::ivec3 dims(12, 12, 64);
+  std::vector<float> v(size_t(dims.x) * dims.y * dims.z, 0.0f);
+  for (int z = 0; z < dims.z; ++z)
+    for (int i = 0; i < dims.x * dims.y; ++i)
+      v[size_t(z) * dims.x * dims.y + i] = (z >= 14 && z <= 16) || (z >= 44 && z <= 46) ? 1.0f : 0.0f;
+  const VolumeDesc desc = test::describe(v, dims);
+  const VolumeView<float> vol(desc);
+  VolumeBricks bricks;
+  ASSERT_EQ(bricks.build(desc, 8), Status::Ok);
+  bricks.assignSteps(0.1f, 0.3f);
+  const BrickGrid grid = bricks.grid();
+  Ray ray;
+  ray.origin = glm::vec3(5.3f, 6.1f, -10.0f);
+  ray.dir = glm::vec3(0.0f, 0.0f, 1.0f);
+  const Interval span = intersectBox(ray, glm::vec3(0.0f), glm::vec3(dims - 1), 0.0f, kFar);
+  const float farT = 10.0f + 43.5f, nearT = 10.0f + 13.5f;
+  TraversalCounters n;
+  const TraversalResult plain = localTraversal(vol, grid, ray, span, farT, 0.5f, 5, n, false);
+  ASSERT_TRUE(plain.hit);
+  EXPECT_NEAR(plain.t, farT, 0.5f); // the configuration of Fig. 5: the far slab again
+  TraversalCounters nc;
+  const TraversalResult certified = localTraversal(vol, grid, ray, span, farT, 0.5f, 5, nc, true);
+  ASSERT_TRUE(certified.hit);
+  EXPECT_NEAR(certified.t, nearT, 0.5f);
+  EXPECT_GT(nc.samples, n.samples);
+  // Where nothing lies in front, certification finds the same hit.
+  TraversalCounters n2;
+  const TraversalResult same = localTraversal(vol, grid, ray, span, nearT, 0.5f, 5, n2, true);
+  ASSERT_TRUE(same.hit);
+  EXPECT_EQ(same.t, localTraversal(vol, grid, ray, span, nearT, 0.5f, 5, n2, false).t);
+}
+
+TEST(Refresh, ScreenMotionBoundsEveryPointOfTheBox)
+{
+  const OffCentreScene s;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0.0f, 47.0f);
+  for (double step : { 0.25, 1.0, 5.0 })
+    for (bool parallel : { false, true })
+    {
+      FrameRequest a = s.request(10.0), b = s.request(10.0 + step);
+      a.parallel = b.parallel = parallel;
+      const Camera ca = cameraOf(a), cb = cameraOf(b);
+      const int bound = screenMotionPixels(ca.indexToClip, cb.indexToClip, glm::vec3(47.0f), 96, 96, 1000);
+      ASSERT_GT(bound, 0);
+      float most = 0.0f;
+      for (int k = 0; k < 20000; ++k)
+      {
+        const glm::vec4 p(u(rng), u(rng), u(rng), 1.0f);
+        const glm::vec4 pa = ca.indexToClip * p, pb = cb.indexToClip * p;
+        const glm::vec2 d = 48.0f * (glm::vec2(pa) / pa.w - glm::vec2(pb) / pb.w);
+        most = std::max(most, glm::length(d));
+      }
+      EXPECT_LE(most, float(bound)) << "step " << step << " parallel " << parallel;
+      EXPECT_LT(float(bound), 1.25f * most + 3.0f); // a bound, not a give-up
+    }
+  // A camera that jumped far gives no bound under the cap.
+  const Camera a = cameraOf(s.request(0.0)), b = cameraOf(s.request(90.0));
+  EXPECT_EQ(screenMotionPixels(a.indexToClip, b.indexToClip, glm::vec3(47.0f), 96, 96, 32), -1);
+}
+
+TEST(Refresh, KeptMissesLoseNoSurfaceThatMovesAcrossTheScreen)
+{
+  const OffCentreScene s;
+  CpuRenderer cpu(1);
+  VolumeBricks bricks;
+  View kept, searched;
+  int keptTotal = 0;
+  for (int f = 0; f <= 20; ++f)
+  {
+    // The camera pans: the sphere crosses about 3 pixels a frame.
+    const glm::dvec3 pan(2.0 * f - 20.0, 0.0, 0.0);
+    FrameRequest r = test::lookAtRequest(s.vol, s.centre + pan + glm::dvec3(0, 10, 120), s.centre + pan, 96, 96, 10.0);
+    r.settings.keepMisses = true;
+    FrameStatistics st, st2;
+    ASSERT_EQ(cpu.render(r, bricks, kept, st), Status::Ok);
+    r.settings.keepMisses = false;
+    ASSERT_EQ(cpu.render(r, bricks, searched, st2), Status::Ok);
+    keptTotal += int(st.pixels[int(TraversalKind::KeptMiss)]);
+    EXPECT_EQ(st2.pixels[int(TraversalKind::KeptMiss)], 0u);
+    // Same hit mask: every miss that was kept would have been a miss when searched.
+    int differ = 0;
+    for (size_t i = 0; i < kept.rgba.size() / 4; ++i)
+      differ += (kept.rgba[4 * i + 3] == 255) != (searched.rgba[4 * i + 3] == 255);
+    EXPECT_EQ(differ, 0) << "frame " << f;
+    if (f > 0)
+      EXPECT_GT(st.motionRadius, 0) << "frame " << f;
+  }
+  EXPECT_GT(keptTotal, 20 * 1000);
+}
+
+TEST(Refresh, NoPixelOutsideTheScreenRectangleSeesTheBox)
+{
+  const OffCentreScene s;
+  const glm::dvec3 c(23.5);
+  // Outside, near, grazing and inside the volume, perspective and parallel.
+  const glm::dvec3 eyes[] = { c + glm::dvec3(0, 0, 120), c + glm::dvec3(70, 10, 40), c + glm::dvec3(0, 0, 30),
+    c + glm::dvec3(23.4, 23.4, 60), c + glm::dvec3(1, 2, 3) };
+  for (const glm::dvec3& eye : eyes)
+    for (bool parallel : { false, true })
+    {
+      FrameRequest r = test::lookAtRequest(s.vol, eye, c, 80, 60, 10.0, parallel);
+      FrameParams p;
+      p.width = r.width;
+      p.height = r.height;
+      p.camera = cameraOf(r);
+      glm::ivec2 lo, hi;
+      screenBoxOf(p.camera.indexToClip, glm::vec3(47.0f), r.width, r.height, lo, hi);
+      int inside = 0;
+      for (int y = 0; y < r.height; ++y)
+        for (int x = 0; x < r.width; ++x)
+        {
+          const bool seesBox = !makePixelRay(p, s.dims, x, y).span.empty();
+          const bool inRect = x >= lo.x && x <= hi.x && y >= lo.y && y <= hi.y;
+          inside += inRect;
+          EXPECT_FALSE(seesBox && !inRect) << "pixel " << x << "," << y << " parallel " << parallel;
+        }
+      EXPECT_GT(inside, 0);
+    }
+}
