@@ -175,6 +175,7 @@ struct vtkPredictionBufferVolumeMapper::Internals
   bool cudaProbed = false;
   std::string cudaWhy;
   pbvr::VolumeBricks bricks;
+  pbvr::VolumeDesc lastVolume; ///< the last rendered frame's scalars (MeasureSampleCost)
   std::map<vtkRenderer*, ViewState> views;
   vtkRenderer* lastRenderer = nullptr;
   vtkNew<vtkPredictionBufferFrameStatistics> stats;
@@ -329,6 +330,16 @@ void vtkPredictionBufferVolumeMapper::SetCudaBlockSize(int x, int y)
     this->CudaBlockSize[1] = y;
     this->Modified();
   }
+}
+
+double vtkPredictionBufferVolumeMapper::MeasureSampleCost(int hits)
+{
+  if (!this->Impl->lastVolume.data)
+  {
+    vtkErrorMacro("MeasureSampleCost needs a rendered frame (it samples the last frame's volume).");
+    return -1.0;
+  }
+  return pbvr::sampleCostNs(this->Impl->lastVolume, std::max(1, hits));
 }
 
 bool vtkPredictionBufferVolumeMapper::IsCUDAAvailable()
@@ -576,6 +587,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   in.cpu.setThreads(this->NumberOfThreads);
   pbvr::FrameStatistics fs;
+  in.lastVolume = desc;
   pbvr::Status status = backend->render(req, in.bricks, vs.view, fs);
   if (status != pbvr::Status::Ok && backend != &in.cpu)
   {

@@ -192,6 +192,12 @@ public:
   vtkGetVector2Macro(CudaBlockSize, int);
   ///@}
 
+  /// Nanoseconds one trilinear sample of the last rendered volume takes on one CPU
+  /// thread, sampled as a hit samples (a bracket, its bisection and a gradient around
+  /// each of `hits` random points): the unit of the benchmark's limit_ratio. -1, with an
+  /// error, before the first frame.
+  double MeasureSampleCost(int hits = 200000);
+
   /// True when this build has the CUDA backend and a CUDA device is present.
   static bool IsCUDAAvailable();
 

@@ -59,7 +59,14 @@ BACKGROUND = (0.08, 0.09, 0.12)
 # The built-in modes. pbvr modes carry mapper settings (Set<Name>(value)).
 PBVR_MODES = {
     "full": {"PredictionEnabled": 0},
-    "predict": {},  # the paper's defaults: kappa 0.1-0.3, alpha 10
+    # The mapper's defaults: kappa 0.1-0.3, alpha 10 as a rolling refresh, kept misses,
+    # certified local traversal.
+    "predict": {},
+    # The paper's algorithm: a full frame every alpha frames, every predicted miss searched
+    # again, local traversal uncertified.
+    "predict-paper": {"RefreshMode": 0, "KeepMisses": 0, "CertifyLocal": 0},
+    # The defaults without certification: faster, with Fig. 5's errors.
+    "predict-uncertified": {"CertifyLocal": 0},
     "predict-fine": {"KappaMin": 0.5, "KappaMax": 1.0},
     "sparse-only": {"PredictionEnabled": 0, "SparseOnly": 1},
 }
@@ -492,12 +499,61 @@ def run(args):
         if n == "vtk-gpu-iso" or n == "flying-edges":
             r["buffer_bytes"] = None
         result["modes"][n] = r
+    # limit_ratio: frame time over the least a frame's hits must cost, each hit's minimum
+    # samples (a bracket, the refinement, a gradient) at the measured cost of one sample,
+    # spread over the threads.
+    sampler = next((m.mapper for m in modes.values() if m.mapper is not None), None)
+    sample_ns = sampler.MeasureSampleCost(200000) if sampler is not None else None
+    result["sample_ns"] = sample_ns
+    threads = args.threads or os.cpu_count()
+    pixels = args.size * args.size
+    for n, m in modes.items():
+        r = result["modes"][n]
+        if m.mapper is None:
+            continue
+        per_hit = 2 + m.mapper.GetRefinementIterations() + (12 if m.mapper.GetNormalOrder() == 4 else 6)
+        least_ms = r["hits_per_frame"] * per_hit * sample_ns * 1e-6 / threads
+        r["limit_ratio"] = r["mean_ms"] / least_ms if least_ms > 0 else None
+        # Memory the mapper holds beyond the volume it samples in place: its buffers and
+        # bricks, and the opaque depth it reads back (4 bytes a pixel).
+        r["memory_bytes"] = r["buffer_bytes"] + 4 * pixels
+        r["memory_limit_bytes"] = int(0.25 * result["native_bytes"] + 64 * pixels)
     md = result["modes"]
+    result["targets"] = targets(result)
     if "predict" in md:
         result["speedup_predict_vs_full"] = md["full"]["mean_ms"] / md["predict"]["mean_ms"]
         result["speedup_predict_vs_peers_wall"] = {
             p: md[p]["wall_mean_ms"] / md["predict"]["wall_mean_ms"] for p in PEERS if p in md}
     return result
+
+
+def targets(r):
+    """The issue's targets, each with the figure of this run: predict against the peers
+    and full, its accuracy against full, the latency of an isovalue change, frame-time
+    spikes and memory. A target whose modes were not run is left out."""
+    md, out = r["modes"], []
+
+    def add(name, value, limit, below=True):
+        out.append({"target": name, "value": value, "limit": limit,
+                    "met": bool(value <= limit) if below else bool(value >= limit)})
+
+    p = md.get("predict")
+    if not p:
+        return out
+    if "flying-edges" in md:
+        add("predict / flying-edges frame time (wall)", p["wall_mean_ms"] / md["flying-edges"]["wall_mean_ms"], 1 / 3)
+        add("predict / flying-edges isovalue change (wall)",
+            p["iso_change_wall_ms"] / md["flying-edges"]["iso_change_wall_ms"], 1 / 3)
+    if "vtk-gpu-iso" in md:
+        add("predict / vtk-gpu-iso frame time (wall)", p["wall_mean_ms"] / md["vtk-gpu-iso"]["wall_mean_ms"], 1 / 20)
+    add("full / predict frame time", md["full"]["mean_ms"] / p["mean_ms"], 3.0, below=False)
+    add("predict mismatch vs full (%)", p["mismatch_pct"], 0.5)
+    add("predict depth p99 vs full (voxels)", p["depth_p99_vox"], 0.5)
+    add("predict p95 / mean frame time", p["p95_ms"] / p["mean_ms"], 1.5)
+    add("predict memory beyond the volume (MiB)", p["memory_bytes"] / 2**20, p["memory_limit_bytes"] / 2**20)
+    if p.get("limit_ratio") is not None:
+        add("predict limit_ratio (stretch)", p["limit_ratio"], 2.0)
+    return out
 
 
 def commit():
@@ -538,6 +594,13 @@ def print_table(r):
         for p, s in r["speedup_predict_vs_peers_wall"].items():
             print(f"speed-up of predict over {p} (wall ms): {s:.2f}")
     print(f"peak RSS {r['peak_rss_mb']:.0f} MiB (process, all modes); volume {r['native_bytes'] / 2**20:.1f} MiB native")
+    if r.get("sample_ns"):
+        print(f"one sample: {r['sample_ns']:.1f} ns on one thread; limit_ratio "
+              + ", ".join(f"{n} {m['limit_ratio']:.2f}" for n, m in r["modes"].items() if m.get("limit_ratio")))
+    if r.get("targets"):
+        print("\ntargets (issue 8):")
+        for t in r["targets"]:
+            print(f"  {'met   ' if t['met'] else 'MISSED'} {t['target']:<48} {t['value']:9.3f}  (limit {t['limit']:.3f})")
 
 
 def plot_frame_times(ax, r, title):

@@ -98,6 +98,45 @@ void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int h
   }
 }
 
+double sampleCostNs(const VolumeDesc& desc, int hits)
+{
+  return visitVolume(desc, [&](auto vol) {
+    using Real = typename decltype(vol)::Real;
+    const glm::vec3 hi = glm::max(glm::vec3(vol.dims - 1), glm::vec3(0.0f));
+    uint32_t state = 12345u;
+    auto next = [&] {
+      state = state * 1664525u + 1013904223u;
+      return float(state >> 8) * (1.0f / 16777216.0f);
+    };
+    Real sink = Real(0);
+    const auto t0 = Clock::now();
+    for (int h = 0; h < hits; ++h)
+    {
+      const glm::vec3 p(next() * hi.x, next() * hi.y, next() * hi.z);
+      const glm::vec3 d = glm::normalize(glm::vec3(next() - 0.5f, next() - 0.5f, next() - 0.5f) + 1e-3f);
+      float ta = 0.0f, tb = 3.0f;
+      const Real fa = vol.sample(p), fb = vol.sample(p + tb * d), mid = Real(0.5) * (fa + fb);
+      sink += fa + fb;
+      for (int i = 0; i < 5; ++i)
+      {
+        // Each step depends on the last one's value, as bisection's does; hits do not
+        // depend on each other, as pixels do not.
+        const float tm = 0.5f * (ta + tb);
+        const Real f = vol.sample(p + tm * d);
+        sink += f;
+        (f > mid ? tb : ta) = tm;
+      }
+      const glm::vec<3, Real> g = vol.gradient(p + ta * d, 2);
+      sink += g.x + g.y + g.z;
+    }
+    const double ms = msSince(t0);
+    // Keep the work: a result the optimiser could prove unused would not be computed.
+    volatile Real keep = sink;
+    (void)keep;
+    return ms * 1e6 / (13.0 * double(hits));
+  });
+}
+
 Status validate(const FrameRequest& r)
 {
   const VolumeDesc& v = r.volume;

@@ -34,7 +34,8 @@ bench.main([os.path.join(root, "Data", "bucky", "bucky.vti"), "--iso", "80", "--
 with open(out) as f:
     r = json.load(f)
 modes = r["modes"]
-check(set(modes) == {"full", "predict", "predict-fine", "sparse-only", "vtk-gpu-iso", "flying-edges", "coarse"},
+check(set(modes) == {"full", "predict", "predict-paper", "predict-uncertified", "predict-fine", "sparse-only",
+                     "vtk-gpu-iso", "flying-edges", "coarse"},
       f"every default mode and the variant ran: {sorted(modes)}")
 for name, m in modes.items():
     missing = [k for k in REQUIRED if k not in m]
@@ -62,6 +63,18 @@ check(0.5 < pred["ssim"] < 1.0, f"predict SSIM {pred['ssim']:.4f} in (0.5, 1)")
 check(pred["iso_change_frame_kind"].startswith("full"),
       f"the frame after an isovalue change is a full frame: {pred['iso_change_frame_kind']}")
 check(pred["buffer_bytes"] >= 2 * 4 * size * size, f"predict's buffers hold at least two float prediction images: {pred['buffer_bytes']}")
+paper = modes["predict-paper"]
+check(paper["frame_kinds"].get("full (periodic refresh)", 0) == 0 and paper["pixels_by_kind"]["kept_miss"] == 0,
+      f"predict-paper: no periodic frame within {frames} frames of alpha 10, no kept misses: {paper['frame_kinds']}")
+check(pred["pixels_by_kind"]["kept_miss"] > 0, f"predict keeps misses: {pred['pixels_by_kind']}")
+check(r["sample_ns"] > 0 and all(m["limit_ratio"] > 0 for m in modes.values() if "limit_ratio" in m)
+      and "limit_ratio" in pred and "limit_ratio" not in modes["flying-edges"],
+      f"one sample costs {r['sample_ns']:.1f} ns; every pbvr mode has a limit_ratio (predict {pred['limit_ratio']:.2f})")
+names = [t["target"] for t in r["targets"]]
+check(len(names) == 9 and all(isinstance(t["met"], bool) for t in r["targets"]),
+      f"the 9 targets of the issue are evaluated: {names}")
+spikes = next(t for t in r["targets"] if t["target"].startswith("predict p95"))
+check(abs(spikes["value"] - pred["p95_ms"] / pred["mean_ms"]) < 1e-12, "the spike target is p95 / mean of predict")
 fe = modes["flying-edges"]
 check(fe["extract_ms"] > 0 and fe["triangles"] > 1000, f"flying edges extracted {fe['triangles']} triangles")
 check(fe["mismatch_pct"] < 1.0 and fe["depth_p99_vox"] < 1.0,

@@ -125,6 +125,11 @@ int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 box
 /// the whole screen when a corner is not in front of the camera.
 void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int height, glm::ivec2& lo, glm::ivec2& hi);
 
+/// Nanoseconds per trilinear sample of `vol` on one thread, sampled the way the minimum
+/// work of a hit samples: around each of `hits` random points, a 2-sample bracket of 3
+/// voxels, 5 bisection points inside it and an O(h^2) gradient (13 samples).
+double sampleCostNs(const VolumeDesc& vol, int hits);
+
 /// Validation alone (also used by callers that want the message before rendering).
 Status validate(const FrameRequest& request);
 
