@@ -7,8 +7,11 @@
  * type, by ray casting. Each pixel remembers where its ray met the surface (the
  * prediction buffer of Braley et al.); while the camera rotates, the next frame starts
  * each search there (local traversal), steps sparsely where the previous ray missed the
- * surface, and uses full Amanatides–Woo traversal where nothing is known. Every
- * FullRefreshInterval-th frame, and every still frame, is rendered by full traversal.
+ * surface, and uses full Amanatides–Woo traversal where nothing is known. Each pixel is
+ * verified by full traversal once in FullRefreshInterval predicted frames (RefreshMode),
+ * and every still frame is rendered by full traversal. By default a predicted hit is
+ * certified (CertifyLocal: nothing nearer lies in front of it) and misses far from any
+ * hit are kept without a search (KeepMisses).
  *
  * A drop-in replacement for vtkGPUVolumeRayCastMapper with the ISOSURFACE blend mode:
  * the surface colour comes from the colour transfer function at the isovalue, shading

@@ -53,6 +53,10 @@ check("mapper class", mapper.GetClassName() == "vtkPredictionBufferVolumeMapper"
 cases = [
     ("PredictionEnabled", 0, mapper.GetPredictionEnabled),
     ("FullRefreshInterval", 7, mapper.GetFullRefreshInterval),
+    ("RefreshMode", 0, mapper.GetRefreshMode),
+    ("CertifyLocal", 0, mapper.GetCertifyLocal),
+    ("KeepMisses", 0, mapper.GetKeepMisses),
+    ("SilhouetteThreshold", 3.5, mapper.GetSilhouetteThreshold),
     ("KappaMin", 0.15, mapper.GetKappaMin),
     ("KappaMax", 0.45, mapper.GetKappaMax),
     ("BrickSize", 16, mapper.GetBrickSize),

@@ -102,6 +102,60 @@
         </Documentation>
       </IntVectorProperty>
 
+      <IntVectorProperty name="RefreshMode"
+                         label="Refresh Mode"
+                         command="SetRefreshMode"
+                         number_of_elements="1"
+                         default_values="1">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Periodic" />
+          <Entry value="1" text="Rolling" />
+        </EnumerationDomain>
+        <Documentation>
+          How the full-traversal verification is spread. Rolling (default): every
+          interactive frame fully traverses 1/alpha of the pixels, so no frame is a
+          spike. Periodic: the paper's whole frame every alpha frames.
+        </Documentation>
+      </IntVectorProperty>
+
+      <IntVectorProperty name="CertifyLocal"
+                         label="Certify Local Traversal"
+                         command="SetCertifyLocal"
+                         number_of_elements="1"
+                         default_values="1">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          On (default): after a predicted hit, the ray in front of it is searched too
+          (sparsely, skipping empty bricks), so a surface that moved in front is shown at
+          once. Off: faster, such surfaces wait for the refresh.
+        </Documentation>
+      </IntVectorProperty>
+
+      <IntVectorProperty name="KeepMisses"
+                         label="Keep Misses"
+                         command="SetKeepMisses"
+                         number_of_elements="1"
+                         default_values="1">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          On (default): a pixel that missed the surface, with no hit nearby within the
+          frame's screen motion, misses again without a search (verified by the refresh).
+          Off: every such pixel is searched again.
+        </Documentation>
+      </IntVectorProperty>
+
+      <DoubleVectorProperty name="SilhouetteThreshold"
+                            label="Silhouette Threshold"
+                            command="SetSilhouetteThreshold"
+                            number_of_elements="1"
+                            default_values="0">
+        <DoubleRangeDomain name="range" min="0" max="100" />
+        <Documentation>
+          Voxels; 0 (default) is off. A predicted pixel next to a neighbour nearer by
+          more than this is fully traversed: more accurate at depth edges, slower.
+        </Documentation>
+      </DoubleVectorProperty>
+
       <DoubleVectorProperty name="KappaMin"
                             label="Kappa Min"
                             command="SetKappaMin"
@@ -220,6 +274,10 @@
             <Property name="MapIsovalueColor" />
             <Property name="PredictionEnabled" />
             <Property name="FullRefreshInterval" />
+            <Property name="RefreshMode" />
+            <Property name="CertifyLocal" />
+            <Property name="KeepMisses" />
+            <Property name="SilhouetteThreshold" />
             <Property name="KappaMin" />
             <Property name="KappaMax" />
             <Property name="BrickSize" />

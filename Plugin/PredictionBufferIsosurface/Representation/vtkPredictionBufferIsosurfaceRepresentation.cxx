@@ -44,6 +44,26 @@ void vtkPredictionBufferIsosurfaceRepresentation::SetFullRefreshInterval(int alp
   this->Mapper->SetFullRefreshInterval(alpha);
 }
 
+void vtkPredictionBufferIsosurfaceRepresentation::SetRefreshMode(int mode)
+{
+  this->Mapper->SetRefreshMode(mode);
+}
+
+void vtkPredictionBufferIsosurfaceRepresentation::SetCertifyLocal(bool on)
+{
+  this->Mapper->SetCertifyLocal(on);
+}
+
+void vtkPredictionBufferIsosurfaceRepresentation::SetKeepMisses(bool on)
+{
+  this->Mapper->SetKeepMisses(on);
+}
+
+void vtkPredictionBufferIsosurfaceRepresentation::SetSilhouetteThreshold(double voxels)
+{
+  this->Mapper->SetSilhouetteThreshold(voxels);
+}
+
 void vtkPredictionBufferIsosurfaceRepresentation::SetKappaMin(double kappa)
 {
   this->Mapper->SetKappaMin(kappa);

@@ -69,6 +69,10 @@ public:
   /// Forwarded to vtkPredictionBufferVolumeMapper (see its documentation).
   void SetPredictionEnabled(bool enabled);
   void SetFullRefreshInterval(int alpha);
+  void SetRefreshMode(int mode);
+  void SetCertifyLocal(bool on);
+  void SetKeepMisses(bool on);
+  void SetSilhouetteThreshold(double voxels);
   void SetKappaMin(double kappa);
   void SetKappaMax(double kappa);
   void SetBrickSize(int cells);
