@@ -173,36 +173,18 @@ PBVR_HOSTDEV inline glm::ivec2 starDirection(int k)
   return { x, y };
 }
 
-/// Whether a pixel at most `radius` pixels from (x, y) along its row, column or diagonals
-/// was predicted to hit nearer than `tLimit`. A star, not a disc: 8 reads per pixel of
-/// radius, against a full traversal's hundreds; what slips between its arms is verified
-/// by the next refresh.
-PBVR_HOSTDEV inline bool predictedHitNear(const float* prediction, int width, int height, int x, int y, int radius,
-  float tLimit)
+/// Whether `test(i)` holds for the index i of a pixel at most `radius` pixels from (x, y)
+/// along its row, column or diagonals. A star, not a disc: 8 reads per pixel of radius,
+/// against a traversal's hundreds; what slips between its arms is verified by the
+/// refresh.
+template <class Test>
+PBVR_HOSTDEV inline bool anyInStar(int width, int height, int x, int y, int radius, Test&& test)
 {
   for (int d = 1; d <= radius; ++d)
     for (int k = 0; k < 8; ++k)
     {
-      const int xs = x + d * starDirection(k).x, ys = y + d * starDirection(k).y;
-      if (xs < 0 || xs >= width || ys < 0 || ys >= height)
-        continue;
-      const float t = prediction[int64_t(ys) * width + xs];
-      if (t >= 0.0f && t < tLimit)
-        return true;
-    }
-  return false;
-}
-
-/// Whether opaque geometry covers (x, y) or a pixel of its star of `radius`.
-PBVR_HOSTDEV inline bool opaqueNear(const float* opaqueDepth, int width, int height, int x, int y, int radius)
-{
-  if (opaqueDepth[int64_t(y) * width + x] < 1.0f)
-    return true;
-  for (int d = 1; d <= radius; ++d)
-    for (int k = 0; k < 8; ++k)
-    {
-      const int xs = x + d * starDirection(k).x, ys = y + d * starDirection(k).y;
-      if (xs >= 0 && xs < width && ys >= 0 && ys < height && opaqueDepth[int64_t(ys) * width + xs] < 1.0f)
+      const glm::ivec2 q = glm::ivec2(x, y) + d * starDirection(k);
+      if (q.x >= 0 && q.x < width && q.y >= 0 && q.y < height && test(int64_t(q.y) * width + q.x))
         return true;
     }
   return false;
@@ -235,14 +217,18 @@ PBVR_HOSTDEV PixelResult renderPixel(
   if (res.kind != TraversalKind::None && res.kind != TraversalKind::Full)
   {
     const int r = p.motionRadius;
+    const float* t = out.predictionIn;
+    const float nearer = predicted - s.silhouetteVoxels;
     if (p.refreshPhase >= 0 && refreshPhaseOf(x, y, s.fullRefreshInterval) == p.refreshPhase)
       res.kind = TraversalKind::Full;
     else if (res.kind == TraversalKind::Local && s.silhouetteVoxels > 0.0f && r > 0 &&
-      predictedHitNear(out.predictionIn, p.width, p.height, x, y, r, predicted - s.silhouetteVoxels))
+      anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return t[j] >= 0.0f && t[j] < nearer; }))
       res.kind = TraversalKind::Full;
     else if (res.kind == TraversalKind::Sparse && s.keepMisses && r > 0 &&
-      !predictedHitNear(out.predictionIn, p.width, p.height, x, y, r, kFar) &&
-      !(p.opaqueDepth && opaqueNear(p.opaqueDepth, p.width, p.height, x, y, r)))
+      !anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return t[j] >= 0.0f; }) &&
+      !(p.opaqueDepth &&
+        (p.opaqueDepth[i] < 1.0f ||
+          anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return p.opaqueDepth[j] < 1.0f; }))))
       res.kind = TraversalKind::KeptMiss;
   }
   if (s.sparseOnly && res.kind != TraversalKind::None)
