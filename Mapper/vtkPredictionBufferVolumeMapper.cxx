@@ -519,6 +519,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   req.settings.silhouetteVoxels = float(this->SilhouetteThreshold);
   req.settings.keepMisses = this->KeepMisses;
   req.settings.certifyLocal = this->CertifyLocal;
+  req.settings.predictor = this->Predictor == REPROJECTION ? pbvr::Predictor::Reprojection : pbvr::Predictor::SamePixel;
   req.settings.intersectionMode =
     this->IntersectionMode == EXACT ? pbvr::IntersectionMode::Exact : pbvr::IntersectionMode::Linear;
   req.volume = desc;
@@ -532,7 +533,14 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   // --- Backend: AUTO takes CUDA where the build has it and a device exists.
   pbvr::Renderer* backend = &in.cpu;
   std::string backendReason = "requested";
-  if (this->Backend != CPU)
+  if (this->Backend != CPU && this->Predictor == REPROJECTION)
+  {
+    if (this->Backend == CUDA)
+      vtkErrorMacro("The reprojection predictor runs on the CPU only; rendering this frame on the CPU.");
+    backendReason = this->Backend == CUDA ? "cuda requested, reprojection predictor: CPU fallback"
+                                          : "auto: reprojection predictor is CPU only";
+  }
+  else if (this->Backend != CPU)
   {
     if (!in.cudaProbed)
     {
@@ -773,6 +781,7 @@ void vtkPredictionBufferVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "SilhouetteThreshold: " << this->SilhouetteThreshold << "\n";
   os << indent << "KeepMisses: " << this->KeepMisses << "\n";
   os << indent << "CertifyLocal: " << this->CertifyLocal << "\n";
+  os << indent << "Predictor: " << (this->Predictor == REPROJECTION ? "reprojection" : "same pixel") << "\n";
   os << indent << "KappaMin: " << this->KappaMin << "\n";
   os << indent << "KappaMax: " << this->KappaMax << "\n";
   os << indent << "BrickSize: " << this->BrickSize << "\n";

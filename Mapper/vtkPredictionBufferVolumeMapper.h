@@ -61,6 +61,12 @@ public:
     ROLLING = 1   ///< each predicted frame fully traverses 1/FullRefreshInterval of the pixels
   };
 
+  enum Predictors
+  {
+    SAME_PIXEL = 0,  ///< the paper: each pixel starts from its own last hit
+    REPROJECTION = 1 ///< the last frame's hit points projected into this view (CPU backend only)
+  };
+
   enum Backends
   {
     AUTO = 0, ///< CUDA where the build has it and a device exists, else the CPU
@@ -122,6 +128,15 @@ public:
   vtkSetMacro(KeepMisses, bool);
   vtkGetMacro(KeepMisses, bool);
   vtkBooleanMacro(KeepMisses, bool);
+  ///@}
+
+  ///@{
+  /// Where a predicted pixel's search starts (default SAME_PIXEL). REPROJECTION moves
+  /// each of the last frame's hits to the pixel its point projects to in this view
+  /// (Klein et al. 2005), so the start follows the rotation; pixels no hit lands on keep
+  /// their own value. CPU only: with it, AUTO renders on the CPU and CUDA is an error.
+  vtkSetClampMacro(Predictor, int, SAME_PIXEL, REPROJECTION);
+  vtkGetMacro(Predictor, int);
   ///@}
 
   ///@{
@@ -271,6 +286,7 @@ protected:
   double SilhouetteThreshold = 0.0;
   bool KeepMisses = true;
   bool CertifyLocal = true;
+  int Predictor = SAME_PIXEL;
   double KappaMin = 0.1;
   double KappaMax = 0.3;
   int BrickSize = 8;

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <new>
 
 namespace pbvr
@@ -137,6 +138,58 @@ double sampleCostNs(const VolumeDesc& desc, int hits)
   });
 }
 
+void reproject(const FrameParams& now, const Camera& before, glm::ivec3 dims, const float* in, float* out)
+{
+  const int w = now.width, h = now.height;
+  const size_t n = size_t(w) * size_t(h);
+  FrameParams then = now;
+  then.camera = before;
+  then.opaqueDepth = nullptr;
+  // Pass 1 scatters the hits into slots marked unwritten. A t >= 0 orders as its float
+  // bits do, so an atomic minimum on the bits keeps the nearest point that lands on a
+  // pixel whatever the order of the threads.
+  constexpr uint32_t kUnwritten = 0xFFFFFFFFu; // a NaN: never a t
+  const glm::vec3 viewDir = makePixelRay(now, dims, w / 2, h / 2).ray.dir; // parallel: every ray's
+  auto* bits = reinterpret_cast<uint32_t*>(out);
+  std::fill(bits, bits + n, kUnwritten);
+  tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
+    for (int y = rows.begin(); y != rows.end(); ++y)
+      for (int x = 0; x < w; ++x)
+      {
+        const float t = in[size_t(y) * w + x];
+        if (!(t >= 0.0f))
+          continue;
+        const glm::vec3 p = makePixelRay(then, dims, x, y).ray.at(t);
+        const glm::vec4 c = now.camera.indexToClip * glm::vec4(p, 1.0f);
+        if (!(c.w > 0.0f))
+          continue;
+        const float px = (c.x / c.w + 1.0f) * 0.5f * float(w), py = (c.y / c.w + 1.0f) * 0.5f * float(h);
+        if (!(px >= 0.0f && px < float(w) && py >= 0.0f && py < float(h)))
+          continue;
+        const int xn = int(px), yn = int(py);
+        // t along the new pixel's ray: the distance from the eye, or for parallel rays,
+        // which start on the camera plane through the eye, the depth along the view.
+        const float tn = now.camera.parallel ? glm::dot(p - now.camera.eye, viewDir) : glm::length(p - now.camera.eye);
+        if (!(tn >= 0.0f))
+          continue;
+        uint32_t want;
+        std::memcpy(&want, &tn, sizeof want);
+        uint32_t* slot = bits + size_t(yn) * w + xn;
+        uint32_t have = __atomic_load_n(slot, __ATOMIC_RELAXED);
+        while (have == kUnwritten || want < have)
+          if (__atomic_compare_exchange_n(slot, &have, want, true, __ATOMIC_RELAXED, __ATOMIC_RELAXED))
+            break;
+      }
+  });
+  // Pass 2: a pixel no hit landed on keeps its own last value (a miss, or a hit the
+  // reprojection lost to rounding at a silhouette).
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i)
+      if (bits[i] == kUnwritten)
+        out[i] = in[i];
+  });
+}
+
 Status validate(const FrameRequest& r)
 {
   const VolumeDesc& v = r.volume;
@@ -177,7 +230,7 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   const PredictionKey key = predictionKeyOf(r);
   const size_t n = size_t(r.width) * size_t(r.height);
   FramePlan plan;
-  glm::mat4 lastCamera;
+  Camera lastCamera;
   const bool hadCamera = view.prediction.lastCamera(lastCamera);
   try
   {
@@ -200,10 +253,12 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   params.fullFrame = plan.fullFrame;
   params.refreshPhase = plan.refreshPhase;
   screenBoxOf(camera.indexToClip, glm::vec3(r.volume.dims - 1), r.width, r.height, params.boxLo, params.boxHi);
-  params.motionRadius = !plan.fullFrame && hadCamera ? screenMotionPixels(lastCamera, camera.indexToClip,
+  params.motionRadius = !plan.fullFrame && hadCamera ? screenMotionPixels(lastCamera.indexToClip, camera.indexToClip,
                                                          glm::vec3(r.volume.dims - 1), r.width, r.height)
                                                      : -1;
   params.opaqueDepth = r.opaqueDepth;
+  params.hasPreviousCamera = hadCamera;
+  params.previousCamera = lastCamera;
 
   stats.kind = plan.kind;
   stats.invalidation = plan.invalidation;
@@ -230,6 +285,27 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   FrameBuffers out;
   out.predictionIn = view.prediction.read();
   out.predictionOut = view.prediction.write();
+  if (!params.fullFrame && params.hasPreviousCamera && r.settings.predictor == Predictor::Reprojection)
+  {
+    try
+    {
+      view.reprojected.resize(size_t(r.width) * size_t(r.height));
+    }
+    catch (const std::bad_alloc&)
+    {
+      blankView(r, view);
+      stats.timeMs = msSince(t0);
+      return Status::OutOfMemory;
+    }
+    auto pass = [&] {
+      reproject(params, params.previousCamera, r.volume.dims, out.predictionIn, view.reprojected.data());
+    };
+    if (threads_ > 0)
+      tbb::task_arena(threads_).execute(pass);
+    else
+      pass();
+    out.predictionIn = view.reprojected.data();
+  }
   out.rgba = view.rgba.data();
   out.depth = view.depth.data();
   out.traversal = view.traversal.data();

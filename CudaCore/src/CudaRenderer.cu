@@ -519,6 +519,8 @@ Status CudaRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& v
   Status st = blockWidth < 1 || blockHeight < 1 || threads > 1024 ? Status::InvalidSettings : Status::Ok;
   if (st == Status::Ok && validate(r) == Status::Ok && threads > impl_->maxThreads(r.volume.type))
     st = Status::InvalidSettings; // more threads than the kernel's registers allow on this device
+  if (r.settings.predictor == Predictor::Reprojection)
+    st = Status::InvalidSettings; // the scatter pass exists on the CPU only
   FrameParams params;
   if (st == Status::Ok)
     st = prepareFrame(r, bricks, view, params, stats);

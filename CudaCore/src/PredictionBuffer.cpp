@@ -133,6 +133,7 @@ FramePlan PredictionBuffer::beginFrame(const PredictionKey& key, const Camera& c
   key_ = key;
   hasKey_ = true;
   lastIndexToClip_ = camera.indexToClip;
+  lastCamera_ = camera;
   lastViewDir_ = dir;
   hasCamera_ = true;
   lastFull_ = plan.fullFrame;

@@ -26,9 +26,9 @@ struct OffCentreScene
   VolumeDesc vol = test::describe(data, dims);
   glm::dvec3 centre{ 23.5 };
 
-  FrameRequest request(double degrees, int size = 96) const
+  FrameRequest request(double degrees, int size = 96, bool parallel = false) const
   {
-    return test::lookAtRequest(vol, test::orbitEye(centre, 120.0, degrees), centre, size, size, 10.0);
+    return test::lookAtRequest(vol, test::orbitEye(centre, 120.0, degrees), centre, size, size, 10.0, parallel);
   }
 };
 
@@ -149,8 +149,7 @@ TEST(Refresh, ScreenMotionBoundsEveryPointOfTheBox)
   for (double step : { 0.25, 1.0, 5.0 })
     for (bool parallel : { false, true })
     {
-      FrameRequest a = s.request(10.0), b = s.request(10.0 + step);
-      a.parallel = b.parallel = parallel;
+      const FrameRequest a = s.request(10.0, 96, parallel), b = s.request(10.0 + step, 96, parallel);
       const Camera ca = cameraOf(a), cb = cameraOf(b);
       const int bound = screenMotionPixels(ca.indexToClip, cb.indexToClip, glm::vec3(47.0f), 96, 96, 1000);
       ASSERT_GT(bound, 0);
@@ -228,4 +227,61 @@ TEST(Refresh, NoPixelOutsideTheScreenRectangleSeesTheBox)
         }
       EXPECT_GT(inside, 0);
     }
+}
+
+// Klein et al.'s reprojection as the predictor: after a turn, the last frame's hits
+// moved to where they now project start nearer the new hits than each pixel's own last
+// value does, and the frame is the same surface.
+TEST(Refresh, ReprojectionPredictsTheTurnedViewBetterThanThePixelsOwnValue)
+{
+  const OffCentreScene s;
+  for (bool parallel : { false, true })
+  {
+    CpuRenderer cpu(2);
+    VolumeBricks bricks;
+    View view, reference;
+    FrameStatistics st;
+    FrameRequest r0 = s.request(0.0, 96, parallel);
+    r0.settings.predictor = Predictor::Reprojection;
+    ASSERT_EQ(cpu.render(r0, bricks, view, st), Status::Ok);
+    const std::vector<float> own(view.prediction.read(), view.prediction.read() + 96 * 96);
+    FrameRequest r1 = s.request(6.0, 96, parallel);
+    r1.settings = r0.settings;
+    ASSERT_EQ(cpu.render(r1, bricks, view, st), Status::Ok);
+    ASSERT_EQ(st.kind, FrameKind::Predicted);
+    ASSERT_EQ(view.reprojected.size(), own.size());
+    FrameRequest full = r1;
+    full.settings.predictionEnabled = false;
+    ASSERT_EQ(cpu.render(full, bricks, reference, st), Status::Ok);
+    const float* truth = reference.prediction.read();
+    std::vector<double> errOwn, errReprojected;
+    int hitStates = 0, ownHitStates = 0, truthHits = 0;
+    for (size_t i = 0; i < own.size(); ++i)
+    {
+      truthHits += truth[i] >= 0.0f;
+      hitStates += truth[i] >= 0.0f && view.reprojected[i] >= 0.0f;
+      ownHitStates += truth[i] >= 0.0f && own[i] >= 0.0f;
+      if (truth[i] >= 0.0f && own[i] >= 0.0f && view.reprojected[i] >= 0.0f)
+      {
+        errOwn.push_back(std::abs(own[i] - truth[i]));
+        errReprojected.push_back(std::abs(view.reprojected[i] - truth[i]));
+      }
+    }
+    ASSERT_GT(errOwn.size(), 500u);
+    auto median = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    const double mOwn = median(errOwn), mRep = median(errReprojected);
+    std::printf("parallel %d: median |t - truth| own %.3f, reprojected %.3f voxels; hit states on true hits %d / %d "
+                "(own %d)\n", int(parallel), mOwn, mRep, hitStates, truthHits, ownHitStates);
+    EXPECT_LT(mRep, 0.5 * mOwn);
+    EXPECT_LT(mRep, 0.5); // within half a voxel of the turned view's hits
+    EXPECT_GE(hitStates, ownHitStates);
+    // The predicted frame itself draws the same surface as full traversal.
+    int differ = 0;
+    for (size_t i = 0; i < own.size(); ++i)
+      differ += (view.rgba[4 * i + 3] == 255) != (reference.rgba[4 * i + 3] == 255);
+    EXPECT_LT(differ, 20) << "parallel " << parallel;
+  }
 }

@@ -46,6 +46,9 @@ struct TraversalSettings
   /// in front of what its walks covered is searched too (sparsely; bricks that cannot
   /// hold the isovalue cost no sample), so a nearer surface is found at once (Fig. 5).
   bool certifyLocal = true;
+  /// The starting t of a predicted pixel: its own last value, or the nearest of the last
+  /// frame's hit points that project into it in this frame's view (CPU backend only).
+  Predictor predictor = Predictor::SamePixel;
 };
 
 /// The camera as the per-pixel code needs it, in index space (see makeCamera).
@@ -106,6 +109,8 @@ struct FrameParams
   /// missed without generating a ray (see screenBoxOf). Default: the whole screen.
   glm::ivec2 boxLo{ 0 }, boxHi{ 1 << 30 };
   const float* opaqueDepth = nullptr;  ///< window depth of opaque geometry per pixel, or null
+  bool hasPreviousCamera = false;      ///< host only: the last frame's camera (Predictor::Reprojection)
+  Camera previousCamera;
 };
 
 /// Per-pixel outputs. Pixel (x, y) is at index x + width * y, y = 0 the bottom row

@@ -39,6 +39,13 @@ enum class RefreshMode : uint8_t
   Rolling   ///< every predicted frame fully traverses the pixels of one of alpha phases
 };
 
+/// Where a predicted frame's per-pixel starting t comes from.
+enum class Predictor : uint8_t
+{
+  SamePixel,   ///< the paper: the pixel's own value from the last frame
+  Reprojection ///< the last frame's hit points projected into this frame's view (Klein et al. 2005)
+};
+
 enum class TraversalKind : uint8_t
 {
   None,   ///< no traversal: the ray misses the box

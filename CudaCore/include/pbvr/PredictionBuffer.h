@@ -74,10 +74,10 @@ public:
   int height() const { return height_; }
   size_t bytes() const { return (halves_[0].size() + halves_[1].size()) * sizeof(float); }
   uint64_t frameIndex() const { return frames_; }
-  /// The index-to-clip matrix of the last planned frame; false before the first.
-  bool lastCamera(glm::mat4& indexToClip) const
+  /// The camera of the last planned frame; false before the first.
+  bool lastCamera(Camera& camera) const
   {
-    indexToClip = lastIndexToClip_;
+    camera = lastCamera_;
     return hasCamera_;
   }
 
@@ -88,6 +88,7 @@ private:
   bool hasKey_ = false, hasCamera_ = false;
   PredictionKey key_;
   glm::mat4 lastIndexToClip_{ 0.0f };
+  Camera lastCamera_;
   glm::vec3 lastViewDir_{ 0.0f };
   int framesSinceFull_ = 0;
   int rollingPhase_ = 0;

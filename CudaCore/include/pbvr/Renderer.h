@@ -54,6 +54,7 @@ struct View
   std::vector<uint8_t> rgba;
   std::vector<float> depth;
   std::vector<uint8_t> traversal; ///< TraversalKind per pixel of the last frame
+  std::vector<float> reprojected; ///< Predictor::Reprojection: the buffer this frame reads
 };
 
 class Renderer
@@ -129,6 +130,12 @@ void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int h
 /// work of a hit samples: around each of `hits` random points, a 2-sample bracket of 3
 /// voxels, 5 bisection points inside it and an O(h^2) gradient (13 samples).
 double sampleCostNs(const VolumeDesc& vol, int hits);
+
+/// Predictor::Reprojection: `out` becomes `in` (the last frame's buffer, seen from camera
+/// `before`) with every hit moved to the pixel its point projects to in `now`'s view and
+/// given its t along that pixel's ray; where several land on one pixel the nearest wins.
+/// Pixels no hit lands on keep their own last value.
+void reproject(const FrameParams& now, const Camera& before, glm::ivec3 dims, const float* in, float* out);
 
 /// Validation alone (also used by callers that want the message before rendering).
 Status validate(const FrameRequest& request);
