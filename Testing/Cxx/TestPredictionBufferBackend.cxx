@@ -156,6 +156,26 @@ int TestPredictionBufferBackend(int, char*[])
     Check(cudaScene.Mapper->GetLastFrameStatistics()->GetPredicted(), "the fallback frames keep the prediction");
   }
 
+  // The reprojection predictor exists on the CPU only: AUTO renders on the CPU and says
+  // why, with or without a device; CUDA requested is an error and a CPU frame.
+  for (int backend : { vtkPredictionBufferVolumeMapper::AUTO, vtkPredictionBufferVolumeMapper::CUDA })
+  {
+    IsoScene reproj(image, 20.0);
+    reproj.Mapper->SetPredictor(vtkPredictionBufferVolumeMapper::REPROJECTION);
+    reproj.Mapper->SetBackend(backend);
+    vtkNew<ErrorCounter> reprojErrors;
+    reproj.Mapper->AddObserver(vtkCommand::ErrorEvent, reprojErrors);
+    const std::vector<float> zReproj = RenderOnce(reproj, image);
+    st = reproj.Mapper->GetLastFrameStatistics();
+    const std::string reason = st->GetBackendReason();
+    const bool wantError = backend == vtkPredictionBufferVolumeMapper::CUDA;
+    Check(std::string(st->GetBackend()) == "cpu" && reason.find("reprojection predictor") != std::string::npos &&
+        reprojErrors->Count == (wantError ? 1 : 0) &&
+        (!wantError || reprojErrors->Last.find("reprojection predictor runs on the CPU only") != std::string::npos),
+      "reprojection renders on the CPU: " + reason + ", errors " + std::to_string(reprojErrors->Count));
+    CheckAgrees(cpu, zCpu, reproj, zReproj, false, "reprojection predictor");
+  }
+
   // A block the device cannot run is refused and that frame is rendered on the CPU.
   if (device)
   {

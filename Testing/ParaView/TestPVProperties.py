@@ -56,6 +56,7 @@ cases = [
     ("RefreshMode", 0, mapper.GetRefreshMode),
     ("CertifyLocal", 0, mapper.GetCertifyLocal),
     ("KeepMisses", 0, mapper.GetKeepMisses),
+    ("Predictor", 1, mapper.GetPredictor),
     ("SilhouetteThreshold", 3.5, mapper.GetSilhouetteThreshold),
     ("KappaMin", 0.15, mapper.GetKappaMin),
     ("KappaMax", 0.45, mapper.GetKappaMax),

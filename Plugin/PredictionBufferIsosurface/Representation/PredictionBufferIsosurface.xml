@@ -144,6 +144,22 @@
         </Documentation>
       </IntVectorProperty>
 
+      <IntVectorProperty name="Predictor"
+                         label="Predictor"
+                         command="SetPredictor"
+                         number_of_elements="1"
+                         default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Same Pixel" />
+          <Entry value="1" text="Reprojection" />
+        </EnumerationDomain>
+        <Documentation>
+          Where a pixel's search starts. Same Pixel (default): its own last hit.
+          Reprojection: the last frame's hits moved to where they now project; fewer
+          mismatched pixels, a few per cent slower, CPU only.
+        </Documentation>
+      </IntVectorProperty>
+
       <DoubleVectorProperty name="SilhouetteThreshold"
                             label="Silhouette Threshold"
                             command="SetSilhouetteThreshold"
@@ -277,6 +293,7 @@
             <Property name="RefreshMode" />
             <Property name="CertifyLocal" />
             <Property name="KeepMisses" />
+            <Property name="Predictor" />
             <Property name="SilhouetteThreshold" />
             <Property name="KappaMin" />
             <Property name="KappaMax" />

@@ -59,6 +59,11 @@ void vtkPredictionBufferIsosurfaceRepresentation::SetKeepMisses(bool on)
   this->Mapper->SetKeepMisses(on);
 }
 
+void vtkPredictionBufferIsosurfaceRepresentation::SetPredictor(int predictor)
+{
+  this->Mapper->SetPredictor(predictor);
+}
+
 void vtkPredictionBufferIsosurfaceRepresentation::SetSilhouetteThreshold(double voxels)
 {
   this->Mapper->SetSilhouetteThreshold(voxels);
