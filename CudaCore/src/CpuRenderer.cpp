@@ -203,8 +203,10 @@ Status validate(const FrameRequest& r)
   const TraversalSettings& s = r.settings;
   if (s.fullRefreshInterval < 1 || !(s.kappaMin > 0.0f) || !(s.kappaMax >= s.kappaMin) ||
     !std::isfinite(s.kappaMax) || s.brickSize < 1 || s.refinementIterations < 0 || s.refinementIterations > 30 ||
-    (s.normalOrder != 2 && s.normalOrder != 4) || !(s.silhouetteVoxels >= 0.0f) || (s.refreshMode != RefreshMode::Periodic && s.refreshMode != RefreshMode::Rolling) || r.shading.lightCount < 0 || r.shading.lightCount > kMaxLights ||
-    !std::isfinite(r.isovalue))
+    (s.normalOrder != 2 && s.normalOrder != 4) || !(s.silhouetteVoxels >= 0.0f) ||
+    (s.refreshMode != RefreshMode::Periodic && s.refreshMode != RefreshMode::Rolling) ||
+    (s.predictor != Predictor::SamePixel && s.predictor != Predictor::Reprojection) || r.shading.lightCount < 0 ||
+    r.shading.lightCount > kMaxLights || !std::isfinite(r.isovalue))
     return Status::InvalidSettings;
   return Status::Ok;
 }
@@ -265,7 +267,7 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   stats.frameIndex = view.prediction.frameIndex();
   stats.motionRadius = params.motionRadius;
   stats.bufferBytes = view.prediction.bytes() + view.rgba.size() + view.depth.size() * sizeof(float) +
-    view.traversal.size() + bricks.bytes();
+    view.traversal.size() + view.reprojected.size() * sizeof(float) + bricks.bytes();
   return Status::Ok;
 }
 

@@ -44,7 +44,7 @@ struct FrameStatistics
   InvalidationReason invalidation = InvalidationReason::None;
   uint64_t frameIndex = 0;
   int motionRadius = -1;      ///< the screen-motion bound the predicted pixels used, pixels; -1 none
-  size_t bufferBytes = 0;     ///< prediction buffer + output images + bricks
+  size_t bufferBytes = 0;     ///< prediction buffer (and reprojection) + output images + bricks
 };
 
 /// Per-view state and outputs.
