@@ -63,9 +63,7 @@ int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 box
     const glm::vec4 a = from * p, b = to * p;
     if (!(a.w > 0.0f) || !(b.w > 0.0f))
       return -1;
-    const float dx = 0.5f * float(width) * (a.x / a.w - b.x / b.w);
-    const float dy = 0.5f * float(height) * (a.y / a.w - b.y / b.w);
-    most = std::max(most, std::sqrt(dx * dx + dy * dy));
+    most = std::max(most, glm::length(clipToPixel(a, width, height) - clipToPixel(b, width, height)));
   }
   const float bound = 1.25f * most + 1.0f;
   return bound <= float(cap) ? int(std::ceil(bound)) : -1;
@@ -82,8 +80,7 @@ void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int h
     // Behind the eye, or so near its plane that the projection is unreliable.
     if (!(c.w > 1e-6f * (std::fabs(c.x) + std::fabs(c.y) + std::fabs(c.z))))
       return;
-    // Pixel x covers ndc [2x/w - 1, 2(x+1)/w - 1): pixel coordinate = (ndc + 1) w / 2.
-    const glm::vec2 px((c.x / c.w + 1.0f) * 0.5f * float(width), (c.y / c.w + 1.0f) * 0.5f * float(height));
+    const glm::vec2 px = clipToPixel(c, width, height);
     a = glm::min(a, px);
     b = glm::max(b, px);
   }
@@ -163,10 +160,10 @@ void reproject(const FrameParams& now, const Camera& before, glm::ivec3 dims, co
         const glm::vec4 c = now.camera.indexToClip * glm::vec4(p, 1.0f);
         if (!(c.w > 0.0f))
           continue;
-        const float px = (c.x / c.w + 1.0f) * 0.5f * float(w), py = (c.y / c.w + 1.0f) * 0.5f * float(h);
-        if (!(px >= 0.0f && px < float(w) && py >= 0.0f && py < float(h)))
+        const glm::vec2 q = clipToPixel(c, w, h);
+        if (!(q.x >= 0.0f && q.x < float(w) && q.y >= 0.0f && q.y < float(h)))
           continue;
-        const int xn = int(px), yn = int(py);
+        const int xn = int(q.x), yn = int(q.y);
         // t along the new pixel's ray: the distance from the eye, or for parallel rays,
         // which start on the camera plane through the eye, the depth along the view.
         const float tn = now.camera.parallel ? glm::dot(p - now.camera.eye, viewDir) : glm::length(p - now.camera.eye);

@@ -109,7 +109,7 @@ FramePlan PredictionBuffer::beginFrame(const PredictionKey& key, const Camera& c
   if (reason != InvalidationReason::None)
     std::fill(halves_[current_].begin(), halves_[current_].end(), kNoInfo);
 
-  const bool sameCamera = hasCamera_ && nearlyEqual(camera.indexToClip, lastIndexToClip_);
+  const bool sameCamera = hasCamera_ && nearlyEqual(camera.indexToClip, lastCamera_.indexToClip);
   FramePlan plan;
   plan.invalidation = reason;
   if (reason != InvalidationReason::None)
@@ -132,7 +132,6 @@ FramePlan PredictionBuffer::beginFrame(const PredictionKey& key, const Camera& c
 
   key_ = key;
   hasKey_ = true;
-  lastIndexToClip_ = camera.indexToClip;
   lastCamera_ = camera;
   lastViewDir_ = dir;
   hasCamera_ = true;

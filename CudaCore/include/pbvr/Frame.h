@@ -146,6 +146,13 @@ PBVR_HOSTDEV inline glm::vec3 unproject(const glm::mat4& clipToIndex, float ndcX
   return glm::vec3(h) / h.w;
 }
 
+/// Where clip-space point c lands on a width x height screen, in pixel units: pixel x
+/// covers [x, x + 1) (the inverse of makePixelRay's pixel centre x + 0.5).
+PBVR_HOSTDEV inline glm::vec2 clipToPixel(glm::vec4 c, int width, int height)
+{
+  return { (c.x / c.w + 1.0f) * 0.5f * float(width), (c.y / c.w + 1.0f) * 0.5f * float(height) };
+}
+
 PBVR_HOSTDEV inline PixelRay makePixelRay(const FrameParams& p, glm::ivec3 dims, int x, int y)
 {
   const float nx = 2.0f * (float(x) + 0.5f) / float(p.width) - 1.0f;

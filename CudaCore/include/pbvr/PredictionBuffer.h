@@ -87,7 +87,6 @@ private:
   int width_ = 0, height_ = 0;
   bool hasKey_ = false, hasCamera_ = false;
   PredictionKey key_;
-  glm::mat4 lastIndexToClip_{ 0.0f };
   Camera lastCamera_;
   glm::vec3 lastViewDir_{ 0.0f };
   int framesSinceFull_ = 0;
