@@ -327,7 +327,17 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
         const int x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
         const int x1 = std::min(x0 + tile, r.width), y1 = std::min(y0 + tile, r.height);
         for (int y = y0; y < y1; ++y)
-          for (int x = x0; x < x1; ++x)
+        {
+          // The row's pixels outside the box's screen rectangle are written as fills:
+          // renderPixel would give each the same outputs.
+          const bool rowSees = y >= params.boxLo.y && y <= params.boxHi.y;
+          const int xa = rowSees ? std::clamp(params.boxLo.x, x0, x1) : x1;
+          const int xb = rowSees ? std::clamp(params.boxHi.x + 1, xa, x1) : x1;
+          const int64_t row = int64_t(y) * r.width;
+          writeOutsideBox(out, row + x0, xa - x0);
+          writeOutsideBox(out, row + xb, x1 - xb);
+          local.pixels[int(TraversalKind::None)] += uint64_t((xa - x0) + (x1 - xb));
+          for (int x = xa; x < xb; ++x)
           {
             const PixelResult px = renderPixel(vol, grid, params, out, x, y);
             ++local.pixels[int(px.kind)];
@@ -336,6 +346,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
             local.cells += px.counters.cells;
             local.bricksSkipped += px.counters.bricksSkipped;
           }
+        }
       }
       Totals& acc = totals.local();
       for (int k = 0; k < int(TraversalKind::Count); ++k)

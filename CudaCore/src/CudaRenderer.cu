@@ -348,9 +348,12 @@ struct CudaRenderer::Impl
     if (!rebuilt && key == bricksKey)
       return true;
     bricksKey.valid = false;
-    const size_t n = key.count * sizeof(BrickStatistics);
-    if (!bricks.reserve(n, check) ||
-      !check(cudaMemcpyAsync(bricks.ptr, key.data, n, cudaMemcpyHostToDevice, stream), "brick upload"))
+    // One buffer: the bricks, then their regions (16-byte bricks keep the regions aligned).
+    const size_t n = key.count * sizeof(BrickStatistics), m = b.regions().size() * sizeof(BrickRange);
+    if (!bricks.reserve(n + m, check) ||
+      !check(cudaMemcpyAsync(bricks.ptr, key.data, n, cudaMemcpyHostToDevice, stream), "brick upload") ||
+      !check(cudaMemcpyAsync(static_cast<char*>(bricks.ptr) + n, b.regions().data(), m, cudaMemcpyHostToDevice, stream),
+        "brick region upload"))
       return false;
     bricksKey = key;
     return true;
@@ -408,6 +411,7 @@ struct CudaRenderer::Impl
     out.traversal = dv.traversal.as<uint8_t>();
     BrickGrid grid = hostBricks.grid();
     grid.bricks = bricks.as<BrickStatistics>();
+    grid.regions = grid.regions ? reinterpret_cast<const BrickRange*>(grid.bricks + hostBricks.statistics().size()) : nullptr;
     VolumeDesc d = r.volume;
     d.data = volume.ptr;
     d.strides = glm::i64vec3(0); // packed on the device

@@ -103,6 +103,7 @@ BrickMoments brickOf(const V& vol, glm::ivec3 b, int size)
 void VolumeBricks::clear()
 {
   stats_.clear();
+  regions_.clear();
   valid_ = false;
 }
 
@@ -119,15 +120,18 @@ Status VolumeBricks::build(const VolumeDesc& volume, int brickSize)
   const int64_t total = int64_t(count_.x) * count_.y * count_.z;
   std::vector<double> variance;
   std::vector<int> exponent;
+  regionCount_ = (count_ + kRegionBricks - 1) / kRegionBricks;
   try
   {
     stats_.assign(size_t(total), BrickStatistics{});
+    regions_.assign(size_t(regionCount_.x) * size_t(regionCount_.y) * size_t(regionCount_.z), BrickRange{});
     variance.assign(size_t(total), 0.0);
     exponent.assign(size_t(total), 0);
   }
   catch (const std::bad_alloc&)
   {
     stats_.clear();
+    regions_.clear();
     return Status::OutOfMemory;
   }
   visitVolume(volume, [&](auto vol) {
@@ -158,9 +162,34 @@ Status VolumeBricks::build(const VolumeDesc& volume, int brickSize)
     vMin_ = std::fmin(vMin_, s.variance);
     vMax_ = std::fmax(vMax_, s.variance);
   }
+  buildRegions();
   kappaMin_ = kappaMax_ = -1.0f;
   valid_ = true;
   return Status::Ok;
+}
+
+void VolumeBricks::buildRegions()
+{
+  const float inf = std::numeric_limits<float>::infinity();
+  for (BrickRange& r : regions_)
+    r = BrickRange{ inf, -inf };
+  for (int z = 0; z < count_.z; ++z)
+    for (int y = 0; y < count_.y; ++y)
+      for (int x = 0; x < count_.x; ++x)
+      {
+        const BrickStatistics& b = stats_[size_t(x + int64_t(count_.x) * (y + int64_t(count_.y) * z))];
+        if (!(b.min <= b.max)) // no finite voxel: the brick holds no isovalue
+          continue;
+        const glm::ivec3 q = glm::ivec3(x, y, z) / kRegionBricks;
+        BrickRange& r = regions_[size_t(q.x + int64_t(regionCount_.x) * (q.y + int64_t(regionCount_.y) * q.z))];
+        r.min = std::fmin(r.min, b.min);
+        r.max = std::fmax(r.max, b.max);
+      }
+  // A region of bricks without finite voxels keeps no range: NaN, which contains nothing
+  // (the inverted [inf, -inf] would contain everything, containsIso accepting both orders).
+  for (BrickRange& r : regions_)
+    if (r.min > r.max)
+      r.min = r.max = std::numeric_limits<float>::quiet_NaN();
 }
 
 void VolumeBricks::assignSteps(float kappaMin, float kappaMax)
@@ -200,6 +229,8 @@ BrickGrid VolumeBricks::grid() const
   g.count = count_;
   g.size = size_;
   g.cells = cells_;
+  g.regions = regions_.empty() ? nullptr : regions_.data();
+  g.regionCount = regionCount_;
   return g;
 }
 

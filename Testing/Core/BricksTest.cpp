@@ -185,6 +185,61 @@ TEST(Bricks, BrickOfOnlyNaNNeverContainsAnIsovalue)
   EXPECT_EQ(bricks.statistics()[1].variance, 0.0f);
 }
 
+// A region's range is the union of its bricks' ranges (so it excludes an isovalue only
+// where each of its bricks does): checked against the bricks themselves, on a volume
+// whose brick counts are not multiples of kRegionBricks (partial regions at the far
+// faces) and with a region whose bricks are all NaN (no range: it contains nothing).
+TEST(Bricks, RegionRangeIsTheUnionOfItsBricks)
+{
+  const glm::ivec3 dims(37, 22, 13); // bricks of 4 cells: 9 x 6 x 3, regions 3 x 2 x 1
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const auto v = test::sampleGrid<float>(dims, [&](glm::dvec3 p) {
+    return p.x >= 17.0 ? double(nan) : std::sin(0.3 * p.x) * 10.0 + p.y - 0.5 * p.z;
+  });
+  VolumeBricks bricks;
+  ASSERT_EQ(bricks.build(test::describe(v, dims), 4), Status::Ok);
+  const BrickGrid g = bricks.grid();
+  ASSERT_EQ(g.count, glm::ivec3(9, 6, 3));
+  ASSERT_EQ(g.regionCount, glm::ivec3(3, 2, 1));
+  ASSERT_EQ(bricks.regions().size(), size_t(6));
+  ASSERT_EQ(g.regions, bricks.regions().data());
+  for (int r = 0; r < 6; ++r)
+  {
+    const glm::ivec3 q(r % 3, (r / 3) % 2, 0);
+    float lo = INFINITY, hi = -INFINITY;
+    for (int z = 0; z < g.count.z; ++z)
+      for (int y = 0; y < g.count.y; ++y)
+        for (int x = 0; x < g.count.x; ++x)
+          if (glm::ivec3(x, y, z) / kRegionBricks == q)
+          {
+            const BrickStatistics& b = bricks.statistics()[size_t(g.indexOf({ x, y, z }))];
+            if (b.min <= b.max)
+            {
+              lo = std::min(lo, b.min);
+              hi = std::max(hi, b.max);
+            }
+          }
+    const BrickRange& range = bricks.regions()[size_t(r)];
+    if (lo > hi)
+    {
+      // Region x = 2 (cells 32..35, voxels x >= 32) is all NaN.
+      EXPECT_EQ(q.x, 2);
+      EXPECT_TRUE(std::isnan(range.min) && std::isnan(range.max)) << "region " << r;
+      glm::ivec3 a, b;
+      for (float iso : { -1e30f, 0.0f, 5.0f, 1e30f, -INFINITY, INFINITY })
+        EXPECT_TRUE(g.regionEmpty(q * kRegionBricks, iso, a, b)) << "region " << r << " iso " << iso;
+      continue;
+    }
+    EXPECT_EQ(range.min, lo) << "region " << r;
+    EXPECT_EQ(range.max, hi) << "region " << r;
+    glm::ivec3 a, b;
+    EXPECT_FALSE(g.regionEmpty(q * kRegionBricks + 1, 0.5f * (lo + hi), a, b));
+    ASSERT_TRUE(g.regionEmpty(q * kRegionBricks, hi + 1.0f, a, b));
+    EXPECT_EQ(a, q * kRegionBricks);
+    EXPECT_EQ(b, glm::min(a + kRegionBricks, g.count)) << "region " << r;
+  }
+}
+
 TEST(Bricks, KappaFromVarianceIsTheLinearMap)
 {
   const float kMin = 0.1f, kMax = 0.3f, vMin = 2.0f, vMax = 10.0f;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <random>
 #include <set>
@@ -41,6 +42,14 @@ bool slab(const Ray& r, glm::dvec3 lo, glm::dvec3 hi, double t0, double t1, doub
     b = std::min(b, tb);
   }
   return a <= b;
+}
+
+Ray makeRay(glm::vec3 o, glm::vec3 d)
+{
+  Ray r;
+  r.origin = o;
+  r.dir = glm::normalize(d);
+  return r;
 }
 
 struct Visit
@@ -130,44 +139,44 @@ int checkWalk(const Ray& r, Interval span, const char* kind, int id)
   return int(visits.size());
 }
 
-Ray makeRay(glm::vec3 o, glm::vec3 d)
-{
-  Ray r;
-  r.origin = o;
-  r.dir = glm::normalize(d);
-  return r;
-}
 
-TEST(CellWalk, VisitsExactlyTheCrossedCellsInOrder)
+// Random rays of six kinds (kind = n % 6) and spans over the grid of kCells, the hard
+// cases of a cell walk: ties at lattice points, rays in face planes and along edges.
+struct RandomRays
 {
-  std::mt19937 rng(21);
-  std::uniform_real_distribution<float> u(-1.0f, 1.0f), unit(0.0f, 1.0f);
-  std::uniform_int_distribution<int> axis(0, 2), sign(0, 1);
-  const glm::vec3 hiBox(kCells);
-  auto randomPoint = [&](float margin) {
+  static constexpr const char* kinds[6] = { "generic", "axis-parallel", "diagonal", "along-face", "along-edge",
+    "grazing-box" };
+  std::mt19937 rng;
+  std::uniform_real_distribution<float> u{ -1.0f, 1.0f }, unit{ 0.0f, 1.0f };
+  std::uniform_int_distribution<int> axis{ 0, 2 }, sign{ 0, 1 };
+  const glm::vec3 hiBox{ kCells };
+
+  explicit RandomRays(unsigned seed)
+    : rng(seed)
+  {
+  }
+  glm::vec3 randomPoint(float margin)
+  {
     return glm::vec3(-margin + unit(rng) * (hiBox.x + 2 * margin), -margin + unit(rng) * (hiBox.y + 2 * margin),
       -margin + unit(rng) * (hiBox.z + 2 * margin));
-  };
-  auto latticePoint = [&] {
+  }
+  glm::vec3 latticePoint()
+  {
     return glm::vec3(std::floor(unit(rng) * (hiBox.x + 1)), std::floor(unit(rng) * (hiBox.y + 1)),
       std::floor(unit(rng) * (hiBox.z + 1)));
-  };
-  auto randomSpan = [&](const Ray& r) {
-    // Mostly the whole box; sometimes a span that starts or ends inside it.
+  }
+  // Mostly the whole box; sometimes a span that starts or ends inside it.
+  Interval span(const Ray& r)
+  {
     float t0 = -kFar, t1 = kFar;
     if (unit(rng) < 0.3f)
       t0 = -5.0f + 15.0f * unit(rng);
     if (unit(rng) < 0.3f)
       t1 = t0 + 12.0f * unit(rng);
     return intersectBox(r, glm::vec3(0.0f), hiBox, t0, t1);
-  };
-
-  const char* kinds[] = { "generic", "axis-parallel", "diagonal", "along-face", "along-edge", "grazing-box" };
-  int counts[6] = {}, cellsVisited = 0, emptySpans = 0;
-  const int kRays = 3000;
-  for (int n = 0; n < kRays; ++n)
+  }
+  Ray ray(int kind)
   {
-    const int kind = n % 6;
     glm::vec3 o, d;
     switch (kind)
     {
@@ -218,10 +227,22 @@ TEST(CellWalk, VisitsExactlyTheCrossedCellsInOrder)
     }
     if (glm::length(d) < 1e-3f)
       d = glm::vec3(1.0f, 0.0f, 0.0f);
-    const Ray r = makeRay(o, d);
-    const Interval span = randomSpan(r);
+    return makeRay(o, d);
+  }
+};
+
+TEST(CellWalk, VisitsExactlyTheCrossedCellsInOrder)
+{
+  RandomRays rays(21);
+  int counts[6] = {}, cellsVisited = 0, emptySpans = 0;
+  const int kRays = 3000;
+  for (int n = 0; n < kRays; ++n)
+  {
+    const int kind = n % 6;
+    const Ray r = rays.ray(kind);
+    const Interval span = rays.span(r);
     emptySpans += span.empty();
-    cellsVisited += checkWalk(r, span, kinds[kind], n);
+    cellsVisited += checkWalk(r, span, RandomRays::kinds[kind], n);
     ++counts[kind];
     if (::testing::Test::HasFailure())
       break;
@@ -232,8 +253,97 @@ TEST(CellWalk, VisitsExactlyTheCrossedCellsInOrder)
   EXPECT_GE(total, 2000);
   std::printf("[ cell walk ] %d random rays (", total);
   for (int k = 0; k < 6; ++k)
-    std::printf("%s%s %d", k ? ", " : "", kinds[k], counts[k]);
+    std::printf("%s%s %d", k ? ", " : "", RandomRays::kinds[k], counts[k]);
   std::printf("); %d empty spans; %d cells visited\n", emptySpans, cellsVisited);
+}
+
+// The state of a walk, compared to the bit (floats as their bit patterns: -0 and NaN too).
+::testing::AssertionResult sameWalk(const CellWalk& a, const CellWalk& b)
+{
+  auto bits = [](float f) {
+    uint32_t u;
+    std::memcpy(&u, &f, sizeof u);
+    return u;
+  };
+  if (a.done != b.done)
+    return ::testing::AssertionFailure() << "done " << a.done << " vs " << b.done;
+  if (a.done)
+    return ::testing::AssertionSuccess(); // an ended walk yields nothing more: its state is unused
+  if (a.cell != b.cell || bits(a.t) != bits(b.t))
+    return ::testing::AssertionFailure() << "cell (" << a.cell.x << ", " << a.cell.y << ", " << a.cell.z << ") t "
+                                         << a.t << " vs (" << b.cell.x << ", " << b.cell.y << ", " << b.cell.z
+                                         << ") t " << b.t;
+  for (int k = 0; k < 3; ++k)
+    if (bits(a.tNext[k]) != bits(b.tNext[k]))
+      return ::testing::AssertionFailure() << "tNext[" << k << "] " << a.tNext[k] << " vs " << b.tNext[k];
+  return ::testing::AssertionSuccess();
+}
+
+// leaveBox passes a box of cells in one move (full traversal over a brick that cannot
+// hold the isovalue, sparse walks over a region of such bricks). Whatever the ray and the
+// box, the walk after it must be the walk that stepped cell by cell until it was outside
+// the box, to the bit, and the cells it yields next the same. Boxes from one cell to the
+// whole grid, some not holding the walk's next cell (no move), and rays with a denormal
+// direction component (1/d infinite: the cell-by-cell fallback).
+TEST(CellWalk, LeaveBoxIsSteppingToTheBit)
+{
+  RandomRays rays(57);
+  std::uniform_int_distribution<int> coin(0, 3);
+  int moves = 0, cellsPassed = 0, ended = 0, noMove = 0;
+  for (int n = 0; n < 6000 && !::testing::Test::HasFailure(); ++n)
+  {
+    Ray r = rays.ray(n % 6);
+    if (n % 50 == 7)
+      r.dir[rays.axis(rays.rng)] = 1e-39f; // denormal
+    const Interval span = rays.span(r);
+    CellWalk stepped, jumped;
+    stepped.begin(r, span, kCells);
+    jumped.begin(r, span, kCells);
+    SCOPED_TRACE(::testing::Message() << RandomRays::kinds[n % 6] << " ray " << n);
+    glm::ivec3 ca, cb;
+    float ia, oa, ib, ob;
+    for (int guard = 0; !jumped.done && guard < 200; ++guard)
+    {
+      if (coin(rays.rng) == 0)
+      {
+        // A random box [lo, hi) in the grid, usually around the walk's next cell.
+        glm::ivec3 lo, hi;
+        for (int a = 0; a < 3; ++a)
+        {
+          std::uniform_int_distribution<int> below(0, jumped.cell[a]), above(jumped.cell[a] + 1, kCells[a]);
+          lo[a] = glm::clamp(below(rays.rng), 0, kCells[a] - 1);
+          hi[a] = glm::clamp(above(rays.rng), lo[a] + 1, kCells[a]);
+        }
+        if (coin(rays.rng) == 0)
+          lo.x = hi.x = 0; // an empty box: the next cell is never inside
+        auto inside = [&](glm::ivec3 c) { return glm::all(glm::greaterThanEqual(c, lo)) && glm::all(glm::lessThan(c, hi)); };
+        noMove += !inside(jumped.cell);
+        while (!stepped.done && inside(stepped.cell))
+        {
+          stepped.next(ca, ia, oa);
+          ++cellsPassed;
+        }
+        jumped.leaveBox(lo, hi);
+        ++moves;
+        ended += jumped.done;
+        ASSERT_TRUE(sameWalk(stepped, jumped)) << "after leaving box (" << lo.x << ", " << lo.y << ", " << lo.z
+                                               << ") - (" << hi.x << ", " << hi.y << ", " << hi.z << ")";
+      }
+      const bool a = stepped.next(ca, ia, oa), b = jumped.next(cb, ib, ob);
+      ASSERT_EQ(a, b);
+      if (!a)
+        break;
+      ASSERT_EQ(ca, cb);
+      ASSERT_EQ(ia, ib);
+      ASSERT_EQ(oa, ob);
+    }
+  }
+  std::printf("[ figures  ] leaveBox: %d moves over %d cells (%d ended the walk, %d boxes without the next cell)\n",
+    moves, cellsPassed, ended, noMove);
+  EXPECT_GT(moves, 3000);
+  EXPECT_GT(cellsPassed, moves);
+  EXPECT_GT(ended, 100);
+  EXPECT_GT(noMove, 100);
 }
 
 TEST(CellWalk, EmptySpanVisitsNothing)

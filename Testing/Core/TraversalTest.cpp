@@ -692,6 +692,63 @@ TEST(Traversal, FullTraversalBrickSkippingIsExact)
   }
 }
 
+// Regions of bricks that cannot hold the isovalue are left in one move by full, sparse
+// and local traversal (BrickGrid::regionEmpty). That may change only the work: every hit,
+// its t (to the bit) and the samples and cells read must be those of the brick-by-brick
+// walks, for rays from around and from inside the volume, every traversal, certified or
+// not, while fewer brick crossings are walked.
+TEST(Traversal, RegionSkippingChangesOnlyTheWork)
+{
+  const glm::dvec3 centre(47.5 + 0.173, 47.5 - 0.231, 47.5 + 0.117);
+  for (const int brickSize : { 2, 4, 8 })
+  {
+    const TestVolume vol(glm::ivec3(96), SphereField{ centre }, 0.1f, 0.3f, brickSize);
+    BrickGrid bricksOnly = vol.grid;
+    bricksOnly.regions = nullptr;
+    ASSERT_NE(vol.grid.regions, nullptr);
+    const float iso = 12.0f;
+    std::mt19937 rng(43 + brickSize);
+    std::uniform_real_distribution<float> U(-1.0f, 1.0f), unit(0.0f, 1.0f);
+    uint64_t crossingsRegions = 0, crossingsBricks = 0;
+    int hits = 0;
+    for (int i = 0; i < kRays; ++i)
+    {
+      Ray ray;
+      const glm::vec3 target = glm::vec3(centre) + 20.0f * glm::vec3(U(rng), U(rng), U(rng));
+      ray.origin = i % 3 == 0 ? glm::vec3(47.5f) + 45.0f * glm::vec3(U(rng), U(rng), U(rng))
+                              : glm::vec3(47.5f) + 120.0f * glm::normalize(glm::vec3(U(rng), U(rng), U(rng)));
+      ray.dir = glm::normalize(target - ray.origin);
+      const Interval span = vol.span(ray);
+      const float predicted = span.empty() ? 0.0f : span.t0 + unit(rng) * (span.t1 - span.t0);
+      for (int kind = 0; kind < 4; ++kind)
+      {
+        TraversalCounters a, b;
+        auto run = [&](const BrickGrid& g, TraversalCounters& n) {
+          switch (kind)
+          {
+            case 0: return fullTraversal(vol.view, ray, span, iso, IntersectionMode::Linear, n, &g);
+            case 1: return sparseTraversal(vol.view, g, ray, span, iso, 5, n);
+            case 2: return localTraversal(vol.view, g, ray, span, predicted, iso, 5, n, false);
+            default: return localTraversal(vol.view, g, ray, span, predicted, iso, 5, n, true);
+          }
+        };
+        const TraversalResult withRegions = run(vol.grid, a), brickByBrick = run(bricksOnly, b);
+        ASSERT_EQ(withRegions.hit, brickByBrick.hit) << "ray " << i << " kind " << kind << " brick " << brickSize;
+        ASSERT_EQ(withRegions.t, brickByBrick.t) << "ray " << i << " kind " << kind << " brick " << brickSize;
+        ASSERT_EQ(a.samples, b.samples) << "ray " << i << " kind " << kind << " brick " << brickSize;
+        ASSERT_EQ(a.cells, b.cells) << "ray " << i << " kind " << kind << " brick " << brickSize;
+        hits += withRegions.hit;
+        crossingsRegions += a.bricksSkipped;
+        crossingsBricks += b.bricksSkipped;
+      }
+    }
+    std::printf("[ figures  ] brick %d: %d hits; empty crossings walked %llu brick by brick -> %llu with regions\n",
+      brickSize, hits, (unsigned long long)crossingsBricks, (unsigned long long)crossingsRegions);
+    EXPECT_GT(hits, kRays);
+    EXPECT_LT(crossingsRegions, crossingsBricks);
+  }
+}
+
 TEST(Traversal, SparseFindsEveryFullHit)
 {
   const TestVolume vol(kSphereDims, SphereField{ kSphereCentre }, 2.0f, 2.0f);

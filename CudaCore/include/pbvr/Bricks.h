@@ -49,6 +49,18 @@ PBVR_HOSTDEV inline float stepFromKappa(float kappa)
   return 1.0f / kappa;
 }
 
+/// The value range of a region: a block of kRegionBricks^3 bricks (fewer at the volume's
+/// far faces). It holds every range of its bricks, so where it excludes the isovalue so
+/// does each of them, and a walk leaves the whole region in one move (CellWalk::leaveBox)
+/// instead of brick by brick: empty space costs a walk per region, not per brick.
+struct BrickRange
+{
+  float min = 0.0f; ///< NaN when no brick of the region has a finite voxel
+  float max = 0.0f;
+};
+
+constexpr int kRegionBricks = 4;
+
 /// A read-only view of the brick grid, as the per-pixel code sees it (host or device).
 struct BrickGrid
 {
@@ -56,10 +68,28 @@ struct BrickGrid
   glm::ivec3 count{ 0 };     ///< bricks per axis
   int size = 8;              ///< cells per brick edge
   glm::ivec3 cells{ 0 };     ///< cells per axis of the volume
+  const BrickRange* regions = nullptr; ///< optional: without them every brick is walked
+  glm::ivec3 regionCount{ 0 };
 
   PBVR_HOSTDEV int64_t indexOf(glm::ivec3 b) const
   {
     return int64_t(b.x) + int64_t(count.x) * (int64_t(b.y) + int64_t(count.y) * int64_t(b.z));
+  }
+
+  /// Whether brick b's region cannot hold the isovalue; then [lo, hi) receives the
+  /// region's bricks.
+  PBVR_HOSTDEV bool regionEmpty(glm::ivec3 b, float iso, glm::ivec3& lo, glm::ivec3& hi) const
+  {
+    if (!regions)
+      return false;
+    const glm::ivec3 r = b / kRegionBricks;
+    const BrickRange& range =
+      regions[int64_t(r.x) + int64_t(regionCount.x) * (int64_t(r.y) + int64_t(regionCount.y) * int64_t(r.z))];
+    if (containsIso(range.min, range.max, iso))
+      return false;
+    lo = r * kRegionBricks;
+    hi = glm::min(lo + kRegionBricks, count);
+    return true;
   }
 
   /// Brick holding cell c.

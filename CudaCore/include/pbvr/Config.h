@@ -51,4 +51,12 @@ PBVR_HOSTDEV inline int clampi(int v, int lo, int hi)
   return v < lo ? lo : (v > hi ? hi : v);
 }
 
+/// The cell [i, i + 1) of an axis of n cells that holds coordinate v, clamped to 0..n-1 (a
+/// NaN gives 0). For the clamped v >= 0 truncation is floor, without floorf: a library
+/// call on x86-64 without SSE4.1.
+PBVR_HOSTDEV inline int cellIndex(float v, int n)
+{
+  return clampi(int(clampf(v, 0.0f, float(n))), 0, n - 1);
+}
+
 } // namespace pbvr

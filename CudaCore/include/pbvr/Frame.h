@@ -202,6 +202,21 @@ PBVR_HOSTDEV inline bool anyInStar(int width, int height, int x, int y, int radi
   return false;
 }
 
+/// The outputs of `count` pixels from index i on, in one row, that cannot see the box:
+/// no traversal, a predicted box miss, transparent, far. One loop per buffer, so a run of
+/// such pixels (most of a screen where the volume is small) is written as a fill.
+PBVR_HOSTDEV inline void writeOutsideBox(const FrameBuffers& out, int64_t i, int count)
+{
+  for (int k = 0; out.traversal && k < count; ++k)
+    out.traversal[i + k] = uint8_t(TraversalKind::None);
+  for (int k = 0; out.predictionOut && k < count; ++k)
+    out.predictionOut[i + k] = kMissBox;
+  for (int k = 0; out.rgba && k < 4 * count; ++k)
+    out.rgba[4 * i + k] = 0;
+  for (int k = 0; out.depth && k < count; ++k)
+    out.depth[i + k] = 1.0f;
+}
+
 /// Algorithm 1 for pixel (x, y).
 template <class V>
 PBVR_HOSTDEV PixelResult renderPixel(
@@ -212,14 +227,7 @@ PBVR_HOSTDEV PixelResult renderPixel(
   PixelResult res;
   if (x < p.boxLo.x || y < p.boxLo.y || x > p.boxHi.x || y > p.boxHi.y)
   {
-    if (out.traversal)
-      out.traversal[i] = uint8_t(TraversalKind::None);
-    if (out.predictionOut)
-      out.predictionOut[i] = kMissBox;
-    if (out.rgba)
-      out.rgba[4 * i] = out.rgba[4 * i + 1] = out.rgba[4 * i + 2] = out.rgba[4 * i + 3] = 0;
-    if (out.depth)
-      out.depth[i] = 1.0f;
+    writeOutsideBox(out, i, 1);
     return res;
   }
   const PixelRay pr = makePixelRay(p, vol.dims, x, y);

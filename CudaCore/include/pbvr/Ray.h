@@ -78,7 +78,7 @@ struct CellWalk
     for (int a = 0; a < 3; ++a)
     {
       const float d = ray.dir[a];
-      cell[a] = clampi(int(floorf(clampf(p[a], 0.0f, float(cells[a])))), 0, cells[a] - 1);
+      cell[a] = cellIndex(p[a], cells[a]);
       step[a] = d > 0.0f ? 1 : (d < 0.0f ? -1 : 0);
       if (step[a] == 0)
       {
@@ -116,6 +116,52 @@ struct CellWalk
     else
       tNext[a] = boundaryT(a);
     return true;
+  }
+
+  /// Leaves the box of cells [lo, hi) in one move, to the state that calling `next` until
+  /// the walk is outside the box (or over) would reach, to the bit; nothing when the walk's
+  /// next cell is already outside. The walk takes the smallest (boundary t, axis) first, each axis' boundaries
+  /// come in increasing t, and a boundary's t depends only on its index (boundaryT), so
+  /// the box is left through the face of smallest (t, axis), and every other axis has
+  /// crossed exactly its boundaries that sort before it. [lo, hi) must lie in the grid.
+  /// An infinite 1/d (a denormal direction) could turn a boundary's t into NaN, which has
+  /// no order: such a walk steps cell by cell instead.
+  PBVR_HOSTDEV void leaveBox(glm::ivec3 lo, glm::ivec3 hi)
+  {
+    auto inBox = [&] { return glm::all(glm::greaterThanEqual(cell, lo)) && glm::all(glm::lessThan(cell, hi)); };
+    if (done || !inBox())
+      return;
+    if (!(fabsf(invDir.x) < kFar && fabsf(invDir.y) < kFar && fabsf(invDir.z) < kFar))
+    {
+      glm::ivec3 c;
+      float tIn, tOut;
+      while (!done && inBox())
+        next(c, tIn, tOut);
+      return;
+    }
+    glm::vec3 exit;
+    for (int a = 0; a < 3; ++a)
+      exit[a] = step[a] == 0 ? kFar : (float(step[a] > 0 ? hi[a] : lo[a]) - origin[a]) * invDir[a];
+    const int e = (exit.x <= exit.y && exit.x <= exit.z) ? 0 : (exit.y <= exit.z ? 1 : 2);
+    // Where the walk would end inside the box, nothing after the box matters: it is done.
+    t = maxf(t, minf(exit[e], tEnd));
+    if (t >= tEnd || step[e] == 0)
+    {
+      done = true;
+      return;
+    }
+    for (int a = 0; a < 3; ++a)
+      if (a != e && step[a] != 0)
+        while (tNext[a] < exit[e] || (tNext[a] == exit[e] && a < e))
+        {
+          cell[a] += step[a];
+          tNext[a] = boundaryT(a);
+        }
+    cell[e] = step[e] > 0 ? hi[e] : lo[e] - 1;
+    if (cell[e] < 0 || cell[e] >= cells[e])
+      done = true;
+    else
+      tNext[e] = boundaryT(e);
   }
 
   // Each boundary is computed from the origin, not accumulated by adding 1/|d| per

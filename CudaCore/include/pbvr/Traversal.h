@@ -211,10 +211,11 @@ PBVR_HOSTDEV inline float solveInCell(const Real c[8], glm::vec3 cellOrigin, con
 
 /// Full traversal (4.2): every cell the ray crosses, in order, is tested; the first cell
 /// whose corner range holds the isovalue and whose in-cell solve succeeds gives the hit.
-/// With `grid`, cells of bricks whose range excludes the isovalue are passed without
-/// reading their corners: a cell's corners are voxels of its brick, so its range lies in
-/// the brick's and the test below would reject it anyway. The result is the same to the
-/// bit; only the reads are saved.
+/// With `grid`, the cells of a brick whose range excludes the isovalue are passed in one
+/// move (CellWalk::leaveBox) without reading their corners: a cell's corners are voxels
+/// of its brick, so its range lies in the brick's and the test below would reject it
+/// anyway; a region of such bricks (BrickGrid::regionEmpty) is passed in one move too.
+/// The result is the same to the bit; only the reads and steps are saved.
 template <class V>
 PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interval span, typename V::Real iso,
   IntersectionMode mode, TraversalCounters& n, const BrickGrid* grid = nullptr)
@@ -248,9 +249,19 @@ PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interva
         const BrickStatistics& st = grid->bricks[grid->indexOf(b)];
         brickEmpty = !containsIso(st.min, st.max, float(iso));
         n.bricksSkipped += brickEmpty;
+        glm::ivec3 lo, hi;
+        if (brickEmpty && grid->regionEmpty(b, float(iso), lo, hi))
+        {
+          walk.leaveBox(lo * grid->size, glm::min(hi * grid->size, walk.cells));
+          brickHi = brickLo; // no brick is current: the next cell looks its brick up
+          faceKnown = false;
+          continue;
+        }
       }
       if (brickEmpty)
       {
+        // The rest of the brick's cells are passed in one move, not one by one.
+        walk.leaveBox(brickLo, glm::min(brickHi, walk.cells));
         faceKnown = false;
         continue;
       }
@@ -282,7 +293,8 @@ PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interva
 /// One sparse walk along the ray from `from` toward `to` (direction s = +1 away from the
 /// eye, -1 toward it). The bricks are visited in ray order by the same Amanatides–Woo walk
 /// as the cells, on the brick grid; a brick that cannot hold the isovalue is crossed
-/// without a sample. Inside a brick each step yields a bracket of at most the brick's dt
+/// without a sample, and a region of such bricks in one move (the walk's state after it is
+/// the brick-by-brick walk's, to the bit). Inside a brick each step yields a bracket of at most the brick's dt
 /// that never reaches past the brick, so every sample lies in a brick that may hold the
 /// surface.
 template <class V>
@@ -365,17 +377,22 @@ private:
       done = true;
       return false;
     }
-    const float exit = tStart + s * uOut;
     const BrickStatistics& st = grid.bricks[grid.indexOf(b)];
     if (!containsIso(st.min, st.max, float(iso)))
     {
       ++n.bricksSkipped;
       hasSample = false;
-      t = exit;
+      glm::ivec3 lo, hi;
+      if (grid.regionEmpty(b, float(iso), lo, hi))
+      {
+        bricks.leaveBox(lo, hi);
+        uOut = bricks.t; // where the last brick of the region is left, as stepping would
+      }
+      t = tStart + s * uOut;
     }
     else if (uOut > uIn)
     {
-      tBrickEnd = exit;
+      tBrickEnd = tStart + s * uOut;
       dt = st.dt;
       inBrick = true;
     }

@@ -144,9 +144,7 @@ struct VolumeView
   PBVR_HOSTDEV glm::ivec3 cellOf(glm::vec3 p) const
   {
     const glm::ivec3 n = cellCount();
-    return { clampi(int(floorf(clampf(p.x, 0.0f, float(n.x)))), 0, n.x - 1),
-      clampi(int(floorf(clampf(p.y, 0.0f, float(n.y)))), 0, n.y - 1),
-      clampi(int(floorf(clampf(p.z, 0.0f, float(n.z)))), 0, n.z - 1) };
+    return { cellIndex(p.x, n.x), cellIndex(p.y, n.y), cellIndex(p.z, n.z) };
   }
 
   /// Trilinear sample at index-space point p with clamp addressing.

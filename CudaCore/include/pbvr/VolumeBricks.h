@@ -29,15 +29,20 @@ public:
   /// Variances are in the data's units squared, times one power of two where the
   /// largest would not fit a float (data beyond ~1e19): only their ratios matter to kappa.
   const std::vector<BrickStatistics>& statistics() const { return stats_; }
+  /// The range of each region of kRegionBricks^3 bricks (BrickGrid::regions), x fastest.
+  const std::vector<BrickRange>& regions() const { return regions_; }
   float varianceMin() const { return vMin_; }
   float varianceMax() const { return vMax_; }
   int brickSize() const { return size_; }
-  size_t bytes() const { return stats_.size() * sizeof(BrickStatistics); }
+  size_t bytes() const { return stats_.size() * sizeof(BrickStatistics) + regions_.size() * sizeof(BrickRange); }
   void clear();
 
 private:
+  void buildRegions();
+
   std::vector<BrickStatistics> stats_;
-  glm::ivec3 count_{ 0 }, cells_{ 0 };
+  std::vector<BrickRange> regions_;
+  glm::ivec3 count_{ 0 }, cells_{ 0 }, regionCount_{ 0 };
   int size_ = 0;
   float vMin_ = 0.0f, vMax_ = 0.0f, kappaMin_ = -1.0f, kappaMax_ = -1.0f;
   uint64_t version_ = 0;
