@@ -470,30 +470,40 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
   const float tp = clampf(tPredicted + kLocalPivotOffset, span.t0, span.t1);
   SparseWalk<V> back, fwd;
   back.begin(ray, grid, tp, span.t0, -1.0f);
-  fwd.begin(ray, grid, tp, span.t1, 1.0f);
-  bool shared = false;
+  // The forward walk begins at its first step: most local hits are bracketed by the
+  // backward walk's first step, and its set-up (a brick walk's) would be wasted there.
+  bool fwdBegun = false, firstRound = true, shared = false;
+  Real fAtTp = Real(0);
   Bracket<Real> found;
   bool hasFound = false;
-  while (!hasFound && (!back.done || !fwd.done))
+  while (!hasFound && (!back.done || !fwdBegun || !fwd.done))
   {
     Bracket<Real> bb, bf;
     const bool backStepped = back.step(vol, grid, ray, iso, bb, n);
-    if (!shared)
+    if (firstRound)
     {
       // Both walks start at tp: the forward walk reuses the backward walk's sample there.
-      shared = true;
-      if (backStepped && bb.tb == tp)
-      {
-        fwd.f = bb.fb;
-        fwd.hasSample = true;
-      }
+      firstRound = false;
+      shared = backStepped && bb.tb == tp;
+      fAtTp = shared ? bb.fb : Real(0);
     }
     if (backStepped && containsIso(bb.fa, bb.fb, Real(0)))
     {
       found = bb;
       hasFound = true;
+      continue;
     }
-    else if (fwd.step(vol, grid, ray, iso, bf, n) && containsIso(bf.fa, bf.fb, Real(0)))
+    if (!fwdBegun)
+    {
+      fwdBegun = true;
+      fwd.begin(ray, grid, tp, span.t1, 1.0f);
+      if (shared)
+      {
+        fwd.f = fAtTp;
+        fwd.hasSample = true;
+      }
+    }
+    if (fwd.step(vol, grid, ray, iso, bf, n) && containsIso(bf.fa, bf.fb, Real(0)))
     {
       found = bf;
       hasFound = true;
