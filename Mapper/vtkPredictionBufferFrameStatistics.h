@@ -42,7 +42,8 @@ public:
   vtkGetMacro(Samples, vtkTypeInt64);
   /// Cells whose corners full traversal read.
   vtkGetMacro(Cells, vtkTypeInt64);
-  /// Brick crossings skipped without a sample, over all rays.
+  /// Brick crossings skipped without a sample, over all rays (a region of such bricks
+  /// passed in one move counts once).
   vtkGetMacro(BricksSkipped, vtkTypeInt64);
   /// The frame's own time in the mapper: core frame plus display, in milliseconds.
   vtkGetMacro(FrameTimeMs, double);
