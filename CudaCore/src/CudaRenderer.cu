@@ -411,7 +411,8 @@ struct CudaRenderer::Impl
     out.traversal = dv.traversal.as<uint8_t>();
     BrickGrid grid = hostBricks.grid();
     grid.bricks = bricks.as<BrickStatistics>();
-    grid.regions = grid.regions ? reinterpret_cast<const BrickRange*>(grid.bricks + hostBricks.statistics().size()) : nullptr;
+    if (grid.regions)
+      grid.regions = reinterpret_cast<const BrickRange*>(grid.bricks + hostBricks.statistics().size());
     VolumeDesc d = r.volume;
     d.data = volume.ptr;
     d.strides = glm::i64vec3(0); // packed on the device

@@ -316,7 +316,9 @@ TEST(CellWalk, LeaveBoxIsSteppingToTheBit)
         }
         if (coin(rays.rng) == 0)
           lo.x = hi.x = 0; // an empty box: the next cell is never inside
-        auto inside = [&](glm::ivec3 c) { return glm::all(glm::greaterThanEqual(c, lo)) && glm::all(glm::lessThan(c, hi)); };
+        auto inside = [&](glm::ivec3 c) {
+          return glm::all(glm::greaterThanEqual(c, lo)) && glm::all(glm::lessThan(c, hi));
+        };
         noMove += !inside(jumped.cell);
         while (!stepped.done && inside(stepped.cell))
         {

@@ -120,12 +120,12 @@ struct CellWalk
 
   /// Leaves the box of cells [lo, hi) in one move, to the state that calling `next` until
   /// the walk is outside the box (or over) would reach, to the bit; nothing when the walk's
-  /// next cell is already outside. The walk takes the smallest (boundary t, axis) first, each axis' boundaries
-  /// come in increasing t, and a boundary's t depends only on its index (boundaryT), so
-  /// the box is left through the face of smallest (t, axis), and every other axis has
-  /// crossed exactly its boundaries that sort before it. [lo, hi) must lie in the grid.
-  /// An infinite 1/d (a denormal direction) could turn a boundary's t into NaN, which has
-  /// no order: such a walk steps cell by cell instead.
+  /// next cell is already outside. The walk takes the smallest (boundary t, axis) first,
+  /// each axis' boundaries come in increasing t, and a boundary's t depends only on its
+  /// index (boundaryT), so the box is left through the face of smallest (t, axis), and
+  /// every other axis has crossed exactly its boundaries that sort before it. [lo, hi)
+  /// must lie in the grid. An infinite 1/d (a denormal direction) could turn a boundary's
+  /// t into NaN, which has no order: such a walk steps cell by cell instead.
   PBVR_HOSTDEV void leaveBox(glm::ivec3 lo, glm::ivec3 hi)
   {
     auto inBox = [&] { return glm::all(glm::greaterThanEqual(cell, lo)) && glm::all(glm::lessThan(cell, hi)); };

@@ -36,7 +36,7 @@ struct FrameStatistics
   uint64_t hits = 0;
   uint64_t samples = 0;       ///< trilinear field evaluations (traversal + refinement + normals)
   uint64_t cells = 0;         ///< cells whose corners full traversal read
-  uint64_t bricksSkipped = 0; ///< brick crossings skipped without a sample, over all rays (a region counts once)
+  uint64_t bricksSkipped = 0; ///< brick crossings skipped without a sample, over all rays (a region: one)
   double timeMs = 0.0;        ///< the frame's own time: planning, bricks if rebuilt, pixels
   double brickBuildMs = 0.0;
   bool bricksRebuilt = false;

@@ -293,10 +293,10 @@ PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interva
 /// One sparse walk along the ray from `from` toward `to` (direction s = +1 away from the
 /// eye, -1 toward it). The bricks are visited in ray order by the same Amanatides–Woo walk
 /// as the cells, on the brick grid; a brick that cannot hold the isovalue is crossed
-/// without a sample, and a region of such bricks in one move (the walk's state after it is
-/// the brick-by-brick walk's, to the bit). Inside a brick each step yields a bracket of at most the brick's dt
-/// that never reaches past the brick, so every sample lies in a brick that may hold the
-/// surface.
+/// without a sample, and a region of such bricks in one move (the walk's state after it
+/// is the brick-by-brick walk's, to the bit). Inside a brick each step yields a bracket
+/// of at most the brick's dt that never reaches past the brick, so every sample lies in
+/// a brick that may hold the surface.
 template <class V>
 struct SparseWalk
 {
