@@ -151,8 +151,8 @@ public:
 
   ///@{
   /// The range of kappa mapped from brick variance; the step of sparse and local
-  /// traversal is 1/kappa voxels (defaults 0.1 and 0.3: 3.3 to 10 voxels). Larger kappa:
-  /// smaller steps, fewer missed surfaces, slower.
+  /// traversal is 1/kappa voxels (defaults 0.3 and 0.4: 2.5 to 3.3 voxels; the paper's 0.1
+  /// and 0.3 give 3.3 to 10). Larger kappa: smaller steps, fewer missed surfaces, slower.
   vtkSetClampMacro(KappaMin, double, 1e-3, 1e3);
   vtkGetMacro(KappaMin, double);
   vtkSetClampMacro(KappaMax, double, 1e-3, 1e3);
@@ -287,8 +287,8 @@ protected:
   bool KeepMisses = true;
   bool CertifyLocal = true;
   int Predictor = SAME_PIXEL;
-  double KappaMin = 0.1;
-  double KappaMax = 0.3;
+  double KappaMin = 0.3;
+  double KappaMax = 0.4;
   int BrickSize = 8;
   int RefinementIterations = 5;
   int NormalOrder = 2;

@@ -59,12 +59,12 @@ BACKGROUND = (0.08, 0.09, 0.12)
 # The built-in modes. pbvr modes carry mapper settings (Set<Name>(value)).
 PBVR_MODES = {
     "full": {"PredictionEnabled": 0},
-    # The mapper's defaults: kappa 0.1-0.3, alpha 10 as a rolling refresh, kept misses,
+    # The mapper's defaults: kappa 0.3-0.4, alpha 10 as a rolling refresh, kept misses,
     # certified local traversal.
     "predict": {},
     # The paper's algorithm: a full frame every alpha frames, every predicted miss searched
     # again, local traversal uncertified.
-    "predict-paper": {"RefreshMode": 0, "KeepMisses": 0, "CertifyLocal": 0},
+    "predict-paper": {"RefreshMode": 0, "KeepMisses": 0, "CertifyLocal": 0, "KappaMin": 0.1, "KappaMax": 0.3},
     # The defaults without certification: faster, with Fig. 5's errors.
     "predict-uncertified": {"CertifyLocal": 0},
     "predict-fine": {"KappaMin": 0.5, "KappaMax": 1.0},

@@ -25,7 +25,7 @@ struct State
   double Position[3] = { 0.0, 0.0, 0.0 };
   double RotationZ = 0.0; // degrees, as the volume's user matrix
   int Size[2] = { 256, 256 };
-  double KappaMax = 0.3;
+  double KappaMax = 0.4; // the default: the first frame is rendered before Apply
 
   void Apply(IsoScene& s) const
   {
@@ -155,6 +155,6 @@ int TestPredictionBufferInvalidation(int, char*[])
     state.Size[0] = 240;
     state.Size[1] = 200;
   });
-  check("KappaMax", "traversal settings changed", [&] { state.KappaMax = 0.5; });
+  check("KappaMax", "traversal settings changed", [&] { state.KappaMax = 0.6; });
   return failed;
 }

@@ -25,8 +25,11 @@ int TestPredictionBufferPredictionImage(int argc, char* argv[])
   scene.Mapper->SetInputConnection(reader->GetOutputPort());
   scene.Renderer->SetBackground(0.0, 0.0, 0.0); // VTK's default: this window is not tested
   vtkPredictionBufferVolumeMapper* mapper = scene.Mapper;
-  // The paper's buffer states (the baseline image): every predicted miss searched again.
+  // The paper's buffer states (the baseline image): every predicted miss searched again,
+  // the paper's kappa.
   mapper->SetRefreshModeToPeriodic();
+  mapper->SetKappaMin(0.1);
+  mapper->SetKappaMax(0.3);
   mapper->CertifyLocalOff();
   mapper->KeepMissesOff();
   vtkRenderer* renderer = scene.Renderer;

@@ -70,8 +70,10 @@ int Rotate(const Case& c)
   predicted.Mapper->SetIntersectionModeToExact();
   full.Mapper->SetIntersectionModeToExact();
   // The paper's algorithm, whose errors this test characterises: periodic full frames,
-  // no certification, every predicted miss searched again.
+  // no certification, every predicted miss searched again, the paper's kappa.
   predicted.Mapper->SetRefreshModeToPeriodic();
+  predicted.Mapper->SetKappaMin(0.1);
+  predicted.Mapper->SetKappaMax(0.3);
   predicted.Mapper->CertifyLocalOff();
   predicted.Mapper->KeepMissesOff();
   SetObliqueCamera(predicted.Renderer, image);

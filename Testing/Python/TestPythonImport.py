@@ -35,7 +35,7 @@ class TestPythonImport(unittest.TestCase):
             (m.GetPredictionEnabled(), m.GetFullRefreshInterval(), m.GetKappaMin(), m.GetKappaMax(),
              m.GetBrickSize(), m.GetRefinementIterations(), m.GetNormalOrder(), m.GetIntersectionMode(),
              m.GetBackend(), m.GetNumberOfThreads(), m.GetMaximumPredictionAngle()),
-            (True, 10, 0.1, 0.3, 8, 5, 2, Mapper.LINEAR, Mapper.AUTO, 0, 10.0))
+            (True, 10, 0.3, 0.4, 8, 5, 2, Mapper.LINEAR, Mapper.AUTO, 0, 10.0))
 
     def test_settings_round_trip(self):
         m = self.mapper
@@ -95,7 +95,7 @@ class TestPythonImport(unittest.TestCase):
         m.SetBackendToCPU()
         m.SetMaximumPredictionAngle(25.5)
         text = str(m)
-        for line in ["PredictionEnabled: 1", "FullRefreshInterval: 7", "KappaMin: 0.1", "KappaMax: 0.3",
+        for line in ["PredictionEnabled: 1", "FullRefreshInterval: 7", "KappaMin: 0.3", "KappaMax: 0.4",
                      "BrickSize: 16", "RefinementIterations: 5", "NormalOrder: 4", "IntersectionMode: exact",
                      "Backend: cpu", "NumberOfThreads: 0", "MaximumPredictionAngle: 25.5"]:
             self.assertIn(line, text)

@@ -19,8 +19,11 @@ struct TraversalSettings
 {
   bool predictionEnabled = true;
   int fullRefreshInterval = 10; ///< alpha: a full-traversal frame every alpha frames (4.4)
-  float kappaMin = 0.1f;        ///< paper 4.5; dt = 1/kappa voxels
-  float kappaMax = 0.3f;
+  /// dt = 1/kappa voxels (paper 4.5). The paper's range is 0.1-0.3; 0.3-0.4 (steps of 2.5
+  /// to 3.3 voxels) brings the depth p99 of headsq under half a voxel and the mismatch of
+  /// engine from 0.16 to 0.06 %, for 5-8 % more time (performance.md).
+  float kappaMin = 0.3f;
+  float kappaMax = 0.4f;
   int brickSize = 8;            ///< cells per brick edge
   int refinementIterations = 5; ///< bisection iterations after a sparse/local bracket
   int normalOrder = 2;          ///< 2 or 4: O(h^2) or O(h^4) central differences

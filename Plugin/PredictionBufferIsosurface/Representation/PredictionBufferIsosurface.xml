@@ -176,7 +176,7 @@
                             label="Kappa Min"
                             command="SetKappaMin"
                             number_of_elements="1"
-                            default_values="0.1">
+                            default_values="0.3">
         <DoubleRangeDomain name="range" min="0.01" max="2" />
         <Documentation>
           Smallest kappa, for the smoothest bricks: the step of sparse and local
@@ -189,7 +189,7 @@
                             label="Kappa Max"
                             command="SetKappaMax"
                             number_of_elements="1"
-                            default_values="0.3">
+                            default_values="0.4">
         <DoubleRangeDomain name="range" min="0.01" max="2" />
         <Documentation>
           Largest kappa, for the bricks of highest variance (step 1/kappa voxels).
