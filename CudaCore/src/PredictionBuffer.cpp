@@ -126,8 +126,9 @@ FramePlan PredictionBuffer::beginFrame(const PredictionKey& key, const Camera& c
   plan.fullFrame = plan.kind != FrameKind::Predicted;
   if (!plan.fullFrame && key.settings.refreshMode == RefreshMode::Rolling)
   {
-    plan.refreshPhase = rollingPhase_;
-    rollingPhase_ = (rollingPhase_ + 1) % key.settings.fullRefreshInterval;
+    // Modulo alpha here too: alpha may have shrunk since the phase was counted.
+    plan.refreshPhase = rollingPhase_ % key.settings.fullRefreshInterval;
+    rollingPhase_ = (plan.refreshPhase + 1) % key.settings.fullRefreshInterval;
   }
 
   key_ = key;

@@ -206,6 +206,40 @@ TEST(Prediction, AFullFrameEveryAlphaFramesAndOnStillCameras)
   EXPECT_EQ(pb.beginFrame(predictionKeyOf(off), cameraOf(off), false).kind, FrameKind::FullDisabled);
 }
 
+// Rolling refresh: consecutive predicted frames take the phases 0..alpha-1 in turn, and a
+// change of alpha (which invalidates the buffer) never leaves a phase no pixel has: after 7
+// predicted frames of alpha 10 and a switch to 4, the next 4 predicted frames take each of
+// 0..3 once.
+TEST(Prediction, RollingPhasesStayInRangeWhenAlphaChanges)
+{
+  const Scene s;
+  PredictionBuffer pb;
+  int f = 0;
+  auto plan = [&](int alpha) {
+    FrameRequest r = s.request(0.5 * f++);
+    r.settings.fullRefreshInterval = alpha;
+    r.settings.refreshMode = RefreshMode::Rolling;
+    const FramePlan p = pb.beginFrame(predictionKeyOf(r), cameraOf(r), false);
+    pb.endFrame();
+    return p;
+  };
+  EXPECT_TRUE(plan(10).fullFrame); // no information yet
+  for (int k = 0; k < 7; ++k)
+    EXPECT_EQ(plan(10).refreshPhase, k);
+  EXPECT_EQ(plan(4).kind, FrameKind::FullInvalidated); // alpha is a traversal setting
+  std::vector<int> seen;
+  for (int k = 0; k < 4; ++k)
+  {
+    const FramePlan p = plan(4);
+    ASSERT_EQ(p.kind, FrameKind::Predicted);
+    EXPECT_GE(p.refreshPhase, 0);
+    EXPECT_LT(p.refreshPhase, 4);
+    seen.push_back(p.refreshPhase);
+  }
+  std::sort(seen.begin(), seen.end());
+  EXPECT_EQ(seen, (std::vector<int>{ 0, 1, 2, 3 }));
+}
+
 TEST(Prediction, ACameraJumpIsNotTrusted)
 {
   const Scene s;
