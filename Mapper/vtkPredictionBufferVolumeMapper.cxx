@@ -176,6 +176,10 @@ struct vtkPredictionBufferVolumeMapper::Internals
   std::string cudaWhy;
   pbvr::VolumeBricks bricks;
   pbvr::VolumeDesc lastVolume; ///< the last rendered frame's scalars (MeasureSampleCost)
+  // The array lastVolume points into, held so that it outlives a change of input; its
+  // pointer is checked again before use, as the array may have been reallocated since.
+  vtkSmartPointer<vtkDataArray> lastScalars;
+  int lastComponent = 0;
   std::map<vtkRenderer*, ViewState> views;
   vtkRenderer* lastRenderer = nullptr;
   vtkNew<vtkPredictionBufferFrameStatistics> stats;
@@ -334,12 +338,16 @@ void vtkPredictionBufferVolumeMapper::SetCudaBlockSize(int x, int y)
 
 double vtkPredictionBufferVolumeMapper::MeasureSampleCost(int hits)
 {
-  if (!this->Impl->lastVolume.data)
+  const Internals& in = *this->Impl;
+  if (!in.lastVolume.data || !in.lastScalars ||
+    in.lastScalars->GetVoidPointer(in.lastComponent) != in.lastVolume.data ||
+    in.lastScalars->GetNumberOfTuples() < in.lastVolume.voxelCount())
   {
-    vtkErrorMacro("MeasureSampleCost needs a rendered frame (it samples the last frame's volume).");
+    vtkErrorMacro("MeasureSampleCost needs a rendered frame whose scalars are still in place (it samples the "
+                  "last frame's volume); render again first.");
     return -1.0;
   }
-  return pbvr::sampleCostNs(this->Impl->lastVolume, std::max(1, hits));
+  return pbvr::sampleCostNs(in.lastVolume, std::max(1, hits));
 }
 
 bool vtkPredictionBufferVolumeMapper::IsCUDAAvailable()
@@ -596,6 +604,8 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   in.cpu.setThreads(this->NumberOfThreads);
   pbvr::FrameStatistics fs;
   in.lastVolume = desc;
+  in.lastScalars = scalars;
+  in.lastComponent = this->ScalarComponent;
   pbvr::Status status = backend->render(req, in.bricks, vs.view, fs);
   if (status != pbvr::Status::Ok && backend != &in.cpu)
   {

@@ -263,6 +263,31 @@ int TestPredictionBufferBadInput(int, char*[])
     scene.Renderer->RemoveVolume(bare);
     scene.Renderer->AddVolume(scene.Volume);
   }
+  // MeasureSampleCost samples the last frame's scalars: after a render it measures; once
+  // that array has let its memory go (Initialize frees it) it must refuse with an error,
+  // not read freed memory; with the values back and a new render it measures again.
+  {
+    errors->Clear();
+    const double before = scene.Mapper->MeasureSampleCost(2000);
+    const bool measured = before > 0.0 && !errors->GetError();
+    vtkDataArray* s = valid->GetPointData()->GetScalars();
+    vtkSmartPointer<vtkDataArray> saved = vtkSmartPointer<vtkDataArray>::Take(s->NewInstance());
+    saved->DeepCopy(s);
+    s->Initialize();
+    errors->Clear();
+    const double stale = scene.Mapper->MeasureSampleCost(2000);
+    const bool refused = stale < 0.0 && errors->GetError();
+    s->DeepCopy(saved);
+    s->Modified();
+    expectValid("an array that let its memory go");
+    errors->Clear();
+    const double after = scene.Mapper->MeasureSampleCost(2000);
+    const bool again = after > 0.0 && !errors->GetError();
+    std::cout << "MeasureSampleCost: " << before << " ns after a render, " << stale << " once the array freed its memory, "
+              << after << " after the next render" << (measured && refused && again ? "" : "  <-- FAILED") << "\n";
+    if (!(measured && refused && again))
+      ++failures;
+  }
   std::cout << (failures ? "FAILED: " : "passed: ") << failures << " failure(s)\n";
   return failures ? EXIT_FAILURE : EXIT_SUCCESS;
 }
