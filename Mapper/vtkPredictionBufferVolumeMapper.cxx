@@ -350,6 +350,14 @@ double vtkPredictionBufferVolumeMapper::MeasureSampleCost(int hits)
   return pbvr::sampleCostNs(in.lastVolume, std::max(1, hits));
 }
 
+int vtkPredictionBufferVolumeMapper::GetMinimumSamplesPerHit()
+{
+  pbvr::TraversalSettings s;
+  s.refinementIterations = this->RefinementIterations;
+  s.normalOrder = this->NormalOrder;
+  return pbvr::minimumHitSamples(s);
+}
+
 bool vtkPredictionBufferVolumeMapper::IsCUDAAvailable()
 {
   return pbvr::cudaDeviceAvailable();

@@ -216,6 +216,10 @@ public:
   /// error, before the first frame.
   double MeasureSampleCost(int hits = 200000);
 
+  /// The fewest samples a hit costs with the current settings: its bracket (2), the
+  /// refinement's RefinementIterations and the gradient's 6 or 12 (NormalOrder).
+  int GetMinimumSamplesPerHit();
+
   /// True when this build has the CUDA backend and a CUDA device is present.
   static bool IsCUDAAvailable();
 

@@ -511,7 +511,7 @@ def run(args):
         r = result["modes"][n]
         if m.mapper is None:
             continue
-        per_hit = 2 + m.mapper.GetRefinementIterations() + (12 if m.mapper.GetNormalOrder() == 4 else 6)
+        per_hit = m.mapper.GetMinimumSamplesPerHit()
         least_ms = r["hits_per_frame"] * per_hit * sample_ns * 1e-6 / threads
         r["limit_ratio"] = r["mean_ms"] / least_ms if least_ms > 0 else None
         # Memory the mapper holds beyond the volume it samples in place: its buffers and

@@ -37,6 +37,14 @@ class TestPythonImport(unittest.TestCase):
              m.GetBackend(), m.GetNumberOfThreads(), m.GetMaximumPredictionAngle()),
             (True, 10, 0.3, 0.4, 8, 5, 2, Mapper.LINEAR, Mapper.AUTO, 0, 10.0))
 
+    def test_minimum_samples_per_hit(self):
+        # A bracket's 2 ends, the bisections and the gradient's 6 (order 2) or 12 (order 4).
+        m = self.mapper
+        self.assertEqual(m.GetMinimumSamplesPerHit(), 2 + 5 + 6)
+        m.SetRefinementIterations(9)
+        m.SetNormalOrder(4)
+        self.assertEqual(m.GetMinimumSamplesPerHit(), 2 + 9 + 12)
+
     def test_settings_round_trip(self):
         m = self.mapper
         for name, value in [

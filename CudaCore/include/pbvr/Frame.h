@@ -54,6 +54,13 @@ struct TraversalSettings
   Predictor predictor = Predictor::SamePixel;
 };
 
+/// The fewest samples a hit costs with these settings: the two ends of its bracket, the
+/// refinement's bisections and the gradient (the benchmark's limit_ratio counts these).
+inline int minimumHitSamples(const TraversalSettings& s)
+{
+  return 2 + s.refinementIterations + VolumeView<float>::gradientSamples(s.normalOrder);
+}
+
 /// The camera as the per-pixel code needs it, in index space (see makeCamera).
 struct Camera
 {
