@@ -94,13 +94,6 @@ struct BrickGrid
 
   /// Brick holding cell c.
   PBVR_HOSTDEV glm::ivec3 brickOfCell(glm::ivec3 c) const { return c / size; }
-
-  /// Index-space box of brick b (clipped to the volume's cells).
-  PBVR_HOSTDEV void box(glm::ivec3 b, glm::vec3& lo, glm::vec3& hi) const
-  {
-    lo = glm::vec3(b * size);
-    hi = glm::vec3(glm::min((b + 1) * size, cells));
-  }
 };
 
 } // namespace pbvr
