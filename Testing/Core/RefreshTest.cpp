@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <random>
 
 using namespace pbvr;
@@ -139,6 +140,37 @@ TEST(Refresh, CertifiedLocalFindsTheNearerSurface)
   const TraversalResult same = localTraversal(vol, grid, ray, span, nearT, 0.5f, 5, n2, true);
   ASSERT_TRUE(same.hit);
   EXPECT_EQ(same.t, localTraversal(vol, grid, ray, span, nearT, 0.5f, 5, n2, false).t);
+}
+
+// The star's two paths (fixed index steps away from the edges, checked steps near them)
+// read exactly the pixels along a row, column or diagonal within the radius.
+TEST(Refresh, StarReadsItsArmsAndNothingElse)
+{
+  const int w = 23, h = 17;
+  std::mt19937 rng(3);
+  std::bernoulli_distribution sparse(0.02);
+  for (int trial = 0; trial < 40; ++trial)
+  {
+    std::vector<uint8_t> mask(size_t(w) * h);
+    for (auto& m : mask)
+      m = sparse(rng);
+    for (int r : { 0, 1, 2, 3, 5, 8, 12, 30 })
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+        {
+          bool want = false;
+          for (int dy = -r; dy <= r; ++dy)
+            for (int dx = -r; dx <= r; ++dx)
+            {
+              const bool arm = (dx != 0 || dy != 0) && (dx == 0 || dy == 0 || std::abs(dx) == std::abs(dy));
+              const int qx = x + dx, qy = y + dy;
+              if (arm && qx >= 0 && qx < w && qy >= 0 && qy < h && mask[size_t(qy) * w + qx])
+                want = true;
+            }
+          const bool got = anyInStar(w, h, x, y, r, [&](int64_t j) { return mask[size_t(j)] != 0; });
+          ASSERT_EQ(got, want) << "pixel " << x << "," << y << " radius " << r << " trial " << trial;
+        }
+  }
 }
 
 TEST(Refresh, ScreenMotionBoundsEveryPointOfTheBox)

@@ -202,6 +202,23 @@ PBVR_HOSTDEV inline glm::ivec2 starDirection(int k)
 template <class Test>
 PBVR_HOSTDEV inline bool anyInStar(int width, int height, int x, int y, int radius, Test&& test)
 {
+  if (x >= radius && y >= radius && x < width - radius && y < height - radius)
+  {
+    // Away from the screen's edges (almost every pixel) each arm is a fixed index step
+    // and needs no bounds test, and one radius's eight reads are taken together: a pixel
+    // kept as a miss makes all 8 r reads, none of them succeeding.
+    const int64_t i = int64_t(y) * width + x, w = width;
+    const int64_t step[8] = { 1, -1, w, -w, 1 + w, 1 - w, -1 + w, -1 - w }; // starDirection(0..7)
+    for (int d = 1; d <= radius; ++d)
+    {
+      bool any = false;
+      for (int k = 0; k < 8; ++k)
+        any |= bool(test(i + d * step[k]));
+      if (any)
+        return true;
+    }
+    return false;
+  }
   for (int d = 1; d <= radius; ++d)
     for (int k = 0; k < 8; ++k)
     {
