@@ -135,11 +135,43 @@ TEST(Refresh, CertifiedLocalFindsTheNearerSurface)
   ASSERT_TRUE(certified.hit);
   EXPECT_NEAR(certified.t, nearT, 0.5f);
   EXPECT_GT(nc.samples, n.samples);
-  // Where nothing lies in front, certification finds the same hit.
+  // Where nothing lies in front, certification finds the same surface (from brackets of
+  // its own, so to within the refinement's resolution, not to the bit).
   TraversalCounters n2;
   const TraversalResult same = localTraversal(vol, grid, ray, span, nearT, 0.5f, 5, n2, true);
   ASSERT_TRUE(same.hit);
-  EXPECT_EQ(same.t, localTraversal(vol, grid, ray, span, nearT, 0.5f, 5, n2, false).t);
+  EXPECT_NEAR(same.t, localTraversal(vol, grid, ray, span, nearT, 0.5f, 5, n2, false).t, 0.1f);
+}
+
+// A one-voxel sheet, thinner than every step, at a depth that puts no step's sample inside
+// it: sparse traversal steps over it. Predicted there (a full traversal found it), the
+// certified walk samples at the prediction and keeps it.
+TEST(Refresh, CertifiedLocalKeepsAPredictedSheetThinnerThanAStep)
+{
+  const glm::ivec3 dims(12, 12, 64);
+  std::vector<float> v(size_t(dims.x) * dims.y * dims.z, 0.0f);
+  for (int i = 0; i < dims.x * dims.y; ++i)
+    v[size_t(31) * dims.x * dims.y + i] = 1.0f;
+  const VolumeDesc desc = test::describe(v, dims);
+  const VolumeView<float> vol(desc);
+  VolumeBricks bricks;
+  ASSERT_EQ(bricks.build(desc, 8), Status::Ok);
+  bricks.assignSteps(0.3f, 0.3f); // every step 3.33 voxels
+  const BrickGrid grid = bricks.grid();
+  Ray ray;
+  ray.origin = glm::vec3(5.3f, 6.1f, -10.0f);
+  ray.dir = glm::vec3(0.0f, 0.0f, 1.0f);
+  const Interval span = intersectBox(ray, glm::vec3(0.0f), glm::vec3(dims - 1), 0.0f, kFar);
+  const float iso = 0.9f;
+  // The sheet's field exceeds 0.9 only on z in (30.9, 31.1).
+  TraversalCounters n;
+  const TraversalResult full = fullTraversal(vol, ray, span, iso, IntersectionMode::Linear, n, &grid);
+  ASSERT_TRUE(full.hit);
+  ASSERT_NEAR(full.t, 10.0f + 30.9f, 1e-3f);
+  ASSERT_FALSE(sparseTraversal(vol, grid, ray, span, iso, 5, n).hit); // the sheet is stepped over
+  const TraversalResult certified = localTraversal(vol, grid, ray, span, full.t, iso, 5, n, true);
+  ASSERT_TRUE(certified.hit);
+  EXPECT_NEAR(certified.t, full.t, 1e-2f);
 }
 
 // The star's two paths (fixed index steps away from the edges, checked steps near them)

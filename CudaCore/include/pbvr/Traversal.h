@@ -439,6 +439,43 @@ PBVR_HOSTDEV TraversalResult sparseTraversal(const V& vol, const BrickGrid& grid
 /// thinnest feature a trilinear field resolves, well above float rounding of t.
 constexpr float kLocalPivotOffset = 0.05f;
 
+/// Certified local traversal: the ray from the span's start is searched by one sparse
+/// walk that takes a sample at the pivot tp and goes on past it to the span's end. Its
+/// first bracket is the nearest crossing its steps see, so a nearer surface than the
+/// predicted one (Fig. 5) is found at once; the sample at tp keeps a feature thinner than
+/// a step, which the last frame found there, from being stepped over. Searching from the
+/// start is what certifying a local hit costs anyway (a walk from the start to the hit),
+/// so the two walks around tp that would find the hit first are not taken: they found it
+/// again in the bracket the walk from the start reaches.
+template <class V>
+PBVR_HOSTDEV TraversalResult certifiedLocalTraversal(const V& vol, const BrickGrid& grid, const Ray& ray,
+  Interval span, float tp, typename V::Real iso, int refineIterations, TraversalCounters& n)
+{
+  using Real = typename V::Real;
+  SparseWalk<V> walk;
+  Bracket<Real> b;
+  walk.begin(ray, grid, span.t0, tp, 1.0f);
+  for (int leg = 0; leg < 2; ++leg)
+  {
+    while (walk.step(vol, grid, ray, iso, b, n))
+      if (containsIso(b.fa, b.fb, Real(0)))
+        return { refineBisection(vol, ray, b, iso, refineIterations, n), true };
+    if (leg == 1)
+      break;
+    // On past tp, reusing the sample the first leg ended with there (a leg ends on its
+    // end point when that lies in a brick that may hold the surface).
+    const bool shared = walk.hasSample && walk.t == tp;
+    const Real fAtTp = walk.f;
+    walk.begin(ray, grid, tp, span.t1, 1.0f);
+    if (shared)
+    {
+      walk.f = fAtTp;
+      walk.hasSample = true;
+    }
+  }
+  return {};
+}
+
 /// Local traversal (4.4, the text rather than the printed Algorithm 3, PAPER.md note 3):
 /// two sparse walks start at the predicted t (just beyond it, clamped into the span), one toward the eye
 /// and one away, and advance in lockstep, one step each per round, until one brackets
@@ -450,9 +487,7 @@ constexpr float kLocalPivotOffset = 0.05f;
 /// (brick boundaries shorten steps, so the two walks need not have covered the same
 /// distance). A nearer surface further toward the eye than that is not seen (the
 /// configuration of Fig. 5) and waits for the periodic full traversal, unless `certify`
-/// is set: then the ray from the span's start to where the backward walk stopped is
-/// searched by a sparse walk, which takes no sample in bricks that cannot hold the
-/// isovalue, and a crossing it finds (nearer than the local hit) replaces the local hit.
+/// is set: then the search is certifiedLocalTraversal's, which finds it.
 template <class V>
 PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid, const Ray& ray, Interval span,
   float tPredicted, typename V::Real iso, int refineIterations, TraversalCounters& n, bool certify = false)
@@ -468,6 +503,8 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
   // feature is thinner than a step (pivoting exactly on it lost 2.5% of the hits of
   // bucky on an unchanged camera).
   const float tp = clampf(tPredicted + kLocalPivotOffset, span.t0, span.t1);
+  if (certify)
+    return certifiedLocalTraversal(vol, grid, ray, span, tp, iso, refineIterations, n);
   SparseWalk<V> back, fwd;
   back.begin(ray, grid, tp, span.t0, -1.0f);
   // The forward walk begins at its first step: most local hits are bracketed by the
@@ -518,18 +555,6 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
   }
   if (!hasFound)
     return {};
-  if (certify && !back.done && back.t > span.t0)
-  {
-    SparseWalk<V> front;
-    front.begin(ray, grid, span.t0, back.t, 1.0f);
-    Bracket<Real> b;
-    while (front.step(vol, grid, ray, iso, b, n))
-      if (containsIso(b.fa, b.fb, Real(0)))
-      {
-        found = b;
-        break;
-      }
-  }
   return { refineBisection(vol, ray, found, iso, refineIterations, n), true };
 }
 
