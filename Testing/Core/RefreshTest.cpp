@@ -43,8 +43,11 @@ int count(const View& v, TraversalKind k)
 TEST(Refresh, RollingRefreshVerifiesEveryPixelOnceInAlphaFramesWithoutFullFrames)
 {
   const OffCentreScene s;
-  for (int alpha : { 3, 10 })
+  // With kept misses too: a miss kept without a search is still verified in its phase.
+  for (int run = 0; run < 4; ++run)
   {
+    const bool keep = run >= 2;
+    const int alpha = run % 2 ? 10 : 3;
     CpuRenderer cpu(1);
     VolumeBricks bricks;
     View view;
@@ -55,7 +58,7 @@ TEST(Refresh, RollingRefreshVerifiesEveryPixelOnceInAlphaFramesWithoutFullFrames
       FrameRequest r = s.request(0.5 * f);
       r.settings.fullRefreshInterval = alpha;
       r.settings.refreshMode = RefreshMode::Rolling;
-      r.settings.keepMisses = false; // every pixel that enters the box is searched
+      r.settings.keepMisses = keep;
       ASSERT_EQ(cpu.render(r, bricks, view, st), Status::Ok);
       EXPECT_EQ(st.kind, f == 0 ? FrameKind::FullInvalidated : FrameKind::Predicted) << "frame " << f;
       if (f == 0 || f > alpha)
@@ -69,7 +72,7 @@ TEST(Refresh, RollingRefreshVerifiesEveryPixelOnceInAlphaFramesWithoutFullFrames
       // A phase is about 1/alpha of the pixels, not a band or nothing.
       const double share = double(st.pixels[int(TraversalKind::Full)]) /
         double(st.pixels[int(TraversalKind::Full)] + st.pixels[int(TraversalKind::Local)] +
-          st.pixels[int(TraversalKind::Sparse)]);
+          st.pixels[int(TraversalKind::Sparse)] + st.pixels[int(TraversalKind::KeptMiss)]);
       EXPECT_GT(share, 0.5 / alpha) << "alpha " << alpha << " frame " << f;
       EXPECT_LT(share, 1.5 / alpha + 0.02) << "alpha " << alpha << " frame " << f;
     }
@@ -78,7 +81,7 @@ TEST(Refresh, RollingRefreshVerifiesEveryPixelOnceInAlphaFramesWithoutFullFrames
       if (boxFrames[i] == alpha)
       {
         ++inBoxEveryFrame;
-        EXPECT_GE(fullCount[i], 1) << "pixel " << i << " never verified, alpha " << alpha;
+        EXPECT_GE(fullCount[i], 1) << "pixel " << i << " never verified, alpha " << alpha << " keep " << keep;
       }
     EXPECT_GT(inBoxEveryFrame, 2000);
   }

@@ -229,19 +229,39 @@ PBVR_HOSTDEV inline bool anyInStar(int width, int height, int x, int y, int radi
   return false;
 }
 
-/// The outputs of `count` pixels from index i on, in one row, that cannot see the box:
-/// no traversal, a predicted box miss, transparent, far. One loop per buffer, so a run of
-/// such pixels (most of a screen where the volume is small) is written as a fill.
-PBVR_HOSTDEV inline void writeOutsideBox(const FrameBuffers& out, int64_t i, int count)
+/// The outputs of `count` missed pixels from index i on, in one row: traversal `kind`, the
+/// prediction `state` (kMissBox or kHitBoxMissSurface), transparent, far. One loop per
+/// buffer, so a run of such pixels is written as a fill.
+PBVR_HOSTDEV inline void writeMisses(const FrameBuffers& out, int64_t i, int count, TraversalKind kind, float state)
 {
   for (int k = 0; out.traversal && k < count; ++k)
-    out.traversal[i + k] = uint8_t(TraversalKind::None);
+    out.traversal[i + k] = uint8_t(kind);
   for (int k = 0; out.predictionOut && k < count; ++k)
-    out.predictionOut[i + k] = kMissBox;
+    out.predictionOut[i + k] = state;
   for (int k = 0; out.rgba && k < 4 * count; ++k)
     out.rgba[4 * i + k] = 0;
   for (int k = 0; out.depth && k < count; ++k)
     out.depth[i + k] = 1.0f;
+}
+
+/// Pixels that cannot see the box (most of a screen where the volume is small): no
+/// traversal, a predicted box miss.
+PBVR_HOSTDEV inline void writeOutsideBox(const FrameBuffers& out, int64_t i, int count)
+{
+  writeMisses(out, i, count, TraversalKind::None, kMissBox);
+}
+
+/// Kept misses (TraversalSettings::keepMisses): no pixel within the frame's screen motion
+/// was predicted to hit, and no opaque geometry lies there.
+PBVR_HOSTDEV inline bool keepsMiss(const FrameParams& p, const float* predictionIn, int x, int y, int64_t i)
+{
+  const int r = p.motionRadius;
+  const float* t = predictionIn;
+  return p.settings.keepMisses && r > 0 &&
+    !anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return t[j] >= 0.0f; }) &&
+    !(p.opaqueDepth &&
+      (p.opaqueDepth[i] < 1.0f ||
+        anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return p.opaqueDepth[j] < 1.0f; })));
 }
 
 /// Algorithm 1 for pixel (x, y).
@@ -257,26 +277,31 @@ PBVR_HOSTDEV PixelResult renderPixel(
     writeOutsideBox(out, i, 1);
     return res;
   }
-  const PixelRay pr = makePixelRay(p, vol.dims, x, y);
   const float predicted = p.fullFrame || !out.predictionIn ? kNoInfo : out.predictionIn[i];
-  res.kind = chooseTraversal(predictionState(predicted), !pr.span.empty(), p.fullFrame);
   const TraversalSettings& s = p.settings;
+  const bool refreshed = p.refreshPhase >= 0 && refreshPhaseOf(x, y, s.fullRefreshInterval) == p.refreshPhase;
+  // A kept miss is decided before its ray is made: the ray (most of such a pixel's cost)
+  // could only say that it now misses the box as well, which changes neither the picture
+  // nor what may be kept (a ray that misses the box misses the surface).
+  if (predictionState(predicted) == PredictionState::HitBoxMissSurface && !refreshed && !s.sparseOnly &&
+    keepsMiss(p, out.predictionIn, x, y, i))
+  {
+    writeMisses(out, i, 1, TraversalKind::KeptMiss, kHitBoxMissSurface);
+    res.kind = TraversalKind::KeptMiss;
+    return res;
+  }
+  const PixelRay pr = makePixelRay(p, vol.dims, x, y);
+  res.kind = chooseTraversal(predictionState(predicted), !pr.span.empty(), p.fullFrame);
   if (res.kind != TraversalKind::None && res.kind != TraversalKind::Full)
   {
     const int r = p.motionRadius;
     const float* t = out.predictionIn;
     const float nearer = predicted - s.silhouetteVoxels;
-    if (p.refreshPhase >= 0 && refreshPhaseOf(x, y, s.fullRefreshInterval) == p.refreshPhase)
+    if (refreshed)
       res.kind = TraversalKind::Full;
     else if (res.kind == TraversalKind::Local && s.silhouetteVoxels > 0.0f && r > 0 &&
       anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return t[j] >= 0.0f && t[j] < nearer; }))
       res.kind = TraversalKind::Full;
-    else if (res.kind == TraversalKind::Sparse && s.keepMisses && r > 0 &&
-      !anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return t[j] >= 0.0f; }) &&
-      !(p.opaqueDepth &&
-        (p.opaqueDepth[i] < 1.0f ||
-          anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return p.opaqueDepth[j] < 1.0f; }))))
-      res.kind = TraversalKind::KeptMiss;
   }
   if (s.sparseOnly && res.kind != TraversalKind::None)
     res.kind = TraversalKind::Sparse;
