@@ -140,10 +140,11 @@ public:
   ///@}
 
   ///@{
-  /// Certified local traversal (default on). After local traversal finds a hit, the ray
-  /// in front of what it searched is searched too, sparsely and skipping the bricks that
-  /// cannot hold the isovalue, so a nearer surface that moved over the predicted one is
-  /// found in the same frame instead of at the next refresh.
+  /// Certified local traversal (default on). A predicted hit is searched for from where
+  /// the ray enters the volume, sparsely, skipping the bricks that cannot hold the
+  /// isovalue and sampling at the predicted depth, so a nearer surface that moved over the
+  /// predicted one is found in the same frame instead of at the next refresh. Off: local
+  /// traversal around the predicted depth only (the paper's), faster.
   vtkSetMacro(CertifyLocal, bool);
   vtkGetMacro(CertifyLocal, bool);
   vtkBooleanMacro(CertifyLocal, bool);

@@ -45,9 +45,9 @@ struct TraversalSettings
   /// its ray by moving across the screen from one of them. Not used near opaque geometry
   /// (which, moving away, may uncover more of the ray) or when the motion is unknown.
   bool keepMisses = true;
-  /// Certified local traversal: after local traversal finds a hit, the part of the ray
-  /// in front of what its walks covered is searched too (sparsely; bricks that cannot
-  /// hold the isovalue cost no sample), so a nearer surface is found at once (Fig. 5).
+  /// Certified local traversal: a predicted hit is searched for by one sparse walk from
+  /// the span's start, sampled at the predicted t (certifiedLocalTraversal; bricks that
+  /// cannot hold the isovalue cost no sample), so a nearer surface is found at once (Fig. 5).
   bool certifyLocal = true;
   /// The starting t of a predicted pixel: its own last value, or the nearest of the last
   /// frame's hit points that project into it in this frame's view (CPU backend only).

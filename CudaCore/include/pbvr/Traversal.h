@@ -443,10 +443,9 @@ constexpr float kLocalPivotOffset = 0.05f;
 /// walk that takes a sample at the pivot tp and goes on past it to the span's end. Its
 /// first bracket is the nearest crossing its steps see, so a nearer surface than the
 /// predicted one (Fig. 5) is found at once; the sample at tp keeps a feature thinner than
-/// a step, which the last frame found there, from being stepped over. Searching from the
-/// start is what certifying a local hit costs anyway (a walk from the start to the hit),
-/// so the two walks around tp that would find the hit first are not taken: they found it
-/// again in the bracket the walk from the start reaches.
+/// a step, which the last frame found there, from being stepped over. Certifying a hit
+/// costs a walk from the start to it anyway, and that walk reaches the crossing that local
+/// traversal's two walks around tp would have found first, so they are not taken.
 template <class V>
 PBVR_HOSTDEV TraversalResult certifiedLocalTraversal(const V& vol, const BrickGrid& grid, const Ray& ray,
   Interval span, float tp, typename V::Real iso, int refineIterations, TraversalCounters& n)
