@@ -323,21 +323,17 @@ PBVR_HOSTDEV PixelResult renderPixel(
     default: break;
   }
   res.hit = hit.hit;
-
+  if (!hit.hit)
+  {
+    writeMisses(out, i, 1, res.kind, pr.span.empty() ? kMissBox : kHitBoxMissSurface);
+    return res;
+  }
   if (out.traversal)
     out.traversal[i] = uint8_t(res.kind);
   if (out.predictionOut)
-    out.predictionOut[i] = hit.hit ? hit.t : (pr.span.empty() ? kMissBox : kHitBoxMissSurface);
+    out.predictionOut[i] = hit.t;
 
   uint8_t* rgba = out.rgba ? out.rgba + 4 * i : nullptr;
-  if (!hit.hit)
-  {
-    if (rgba)
-      rgba[0] = rgba[1] = rgba[2] = rgba[3] = 0;
-    if (out.depth)
-      out.depth[i] = 1.0f;
-    return res;
-  }
 
   const glm::vec3 pos = pr.ray.at(hit.t);
   const glm::vec3 view = glm::normalize(p.camera.indexToWorldDir * pr.ray.dir);

@@ -310,6 +310,14 @@ struct SparseWalk
   bool hasSample = false, inBrick = false, done = true;
   CellWalk bricks;
 
+  /// The field at the walk's start point is already known (another walk sampled it
+  /// there): it is not sampled again. Call after begin.
+  PBVR_HOSTDEV void startWith(Real fStart)
+  {
+    f = fStart;
+    hasSample = true;
+  }
+
   PBVR_HOSTDEV void begin(const Ray& ray, const BrickGrid& grid, float from, float to, float direction)
   {
     t = tStart = from;
@@ -417,6 +425,19 @@ PBVR_HOSTDEV TraversalResult pointSpan(const V& vol, const Ray& ray, float t, ty
   return {};
 }
 
+/// Steps `walk` to its first bracket that holds the isovalue and refines the hit there;
+/// a miss when the walk ends without one.
+template <class V>
+PBVR_HOSTDEV TraversalResult firstCrossing(SparseWalk<V>& walk, const V& vol, const BrickGrid& grid, const Ray& ray,
+  typename V::Real iso, int refineIterations, TraversalCounters& n)
+{
+  Bracket<typename V::Real> b;
+  while (walk.step(vol, grid, ray, iso, b, n))
+    if (containsIso(b.fa, b.fb, typename V::Real(0)))
+      return { refineBisection(vol, ray, b, iso, refineIterations, n), true };
+  return {};
+}
+
 /// Sparse traversal (Algorithm 2) with brick skipping and bisection refinement.
 template <class V>
 PBVR_HOSTDEV TraversalResult sparseTraversal(const V& vol, const BrickGrid& grid, const Ray& ray, Interval span,
@@ -428,11 +449,7 @@ PBVR_HOSTDEV TraversalResult sparseTraversal(const V& vol, const BrickGrid& grid
     return pointSpan(vol, ray, span.t0, iso, n);
   SparseWalk<V> walk;
   walk.begin(ray, grid, span.t0, span.t1, 1.0f);
-  Bracket<typename V::Real> b;
-  while (walk.step(vol, grid, ray, iso, b, n))
-    if (containsIso(b.fa, b.fb, typename V::Real(0)))
-      return { refineBisection(vol, ray, b, iso, refineIterations, n), true };
-  return {};
+  return firstCrossing(walk, vol, grid, ray, iso, refineIterations, n);
 }
 
 /// How far beyond the predicted t local traversal pivots, in voxels: well below the
@@ -450,29 +467,19 @@ template <class V>
 PBVR_HOSTDEV TraversalResult certifiedLocalTraversal(const V& vol, const BrickGrid& grid, const Ray& ray,
   Interval span, float tp, typename V::Real iso, int refineIterations, TraversalCounters& n)
 {
-  using Real = typename V::Real;
   SparseWalk<V> walk;
-  Bracket<Real> b;
   walk.begin(ray, grid, span.t0, tp, 1.0f);
-  for (int leg = 0; leg < 2; ++leg)
-  {
-    while (walk.step(vol, grid, ray, iso, b, n))
-      if (containsIso(b.fa, b.fb, Real(0)))
-        return { refineBisection(vol, ray, b, iso, refineIterations, n), true };
-    if (leg == 1)
-      break;
-    // On past tp, reusing the sample the first leg ended with there (a leg ends on its
-    // end point when that lies in a brick that may hold the surface).
-    const bool shared = walk.hasSample && walk.t == tp;
-    const Real fAtTp = walk.f;
-    walk.begin(ray, grid, tp, span.t1, 1.0f);
-    if (shared)
-    {
-      walk.f = fAtTp;
-      walk.hasSample = true;
-    }
-  }
-  return {};
+  const TraversalResult front = firstCrossing(walk, vol, grid, ray, iso, refineIterations, n);
+  if (front.hit)
+    return front;
+  // On past tp, reusing the sample the walk ended with there (a walk ends on its end
+  // point when that lies in a brick that may hold the surface).
+  const bool shared = walk.hasSample && walk.t == tp;
+  const typename V::Real fAtTp = walk.f;
+  walk.begin(ray, grid, tp, span.t1, 1.0f);
+  if (shared)
+    walk.startWith(fAtTp);
+  return firstCrossing(walk, vol, grid, ray, iso, refineIterations, n);
 }
 
 /// Local traversal (4.4, the text rather than the printed Algorithm 3, PAPER.md note 3):
@@ -534,10 +541,7 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
       fwdBegun = true;
       fwd.begin(ray, grid, tp, span.t1, 1.0f);
       if (shared)
-      {
-        fwd.f = fAtTp;
-        fwd.hasSample = true;
-      }
+        fwd.startWith(fAtTp);
     }
     if (fwd.step(vol, grid, ray, iso, bf, n) && containsIso(bf.fa, bf.fb, Real(0)))
     {
