@@ -168,7 +168,7 @@ public:
 
   ///@{
   /// Bisection iterations after sparse or local traversal brackets the surface
-  /// (default 5): each halves the depth error bound.
+  /// (default 3): each halves the depth error bound; a final linear solve follows.
   vtkSetClampMacro(RefinementIterations, int, 0, 30);
   vtkGetMacro(RefinementIterations, int);
   ///@}
@@ -295,7 +295,7 @@ protected:
   double KappaMin = 0.3;
   double KappaMax = 0.4;
   int BrickSize = 8;
-  int RefinementIterations = 5;
+  int RefinementIterations = 3;
   int NormalOrder = 2;
   int IntersectionMode = LINEAR;
   int Backend = AUTO;

@@ -31,6 +31,14 @@ using pbvr::test::renderWith;
 namespace
 {
 
+// What a predicted frame's hit may be off by: the sparse or local step that bracketed it
+// (at most 1/kappaMin voxels), halved by each bisection; the final linear solve stays
+// inside that bracket, and so does the root.
+double refinedBracket(const TraversalSettings& s)
+{
+  return 1.0 / double(s.kappaMin) / double(1 << s.refinementIterations);
+}
+
 struct HitDiff
 {
   int mismatch = 0, both = 0;
@@ -531,7 +539,7 @@ TEST(Extremes, IsovalueAtTheMinimumTheMaximumAndOnAPlateau)
 {
   // f = clamp(x, 10, 50) on 64 x 24 x 24: plateaus at the minimum (x <= 10) and the
   // maximum (x >= 50). Seen along the x axis from either side, by full and by predicted
-  // frames. Expected (t within 0.35 voxel, the sparse bracket's refinement bound, for
+  // frames. Expected (t within refinedBracket, the sparse bracket's refinement bound, for
   // predicted frames and 1e-3 for full ones):
   //  - iso = min (10), seen from +x: the surface is the plateau's face x = 10;
   //    from -x the ray enters the volume on the plateau: hit at the box entry x = 0;
@@ -560,7 +568,7 @@ TEST(Extremes, IsovalueAtTheMinimumTheMaximumAndOnAPlateau)
       const Frame fr = renderWith(cpu, bricks, view, r);
       ASSERT_EQ(fr.status, Status::Ok);
       EXPECT_EQ(frameViolations(fr), 0);
-      const double tol = fr.stats.kind == FrameKind::Predicted ? 0.35 : 1e-3;
+      const double tol = fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 1e-3;
       int expected = 0, disagree = 0;
       double maxErr = 0.0;
       for (int y = 0; y < 40; ++y)
@@ -596,7 +604,7 @@ TEST(Extremes, IsovalueOutsideTheRangeAndConstantVolumes)
   // Expected: an isovalue below the minimum or above the maximum gives no hit in any
   // frame kind, and sparse and local traversal take no sample (every brick is skipped);
   // a constant volume gives no hit at another value, and at its own value is hit where
-  // each ray enters the box (the plateau rule), to 1e-3 voxel in full frames and 0.35 in
+  // each ray enters the box (the plateau rule), to 1e-3 voxel in full frames and refinedBracket in
   // predicted ones.
   const SphereScene s(32, 10.0);
   float lo = s.data[0], hi = s.data[0];
@@ -636,7 +644,7 @@ TEST(Extremes, IsovalueOutsideTheRangeAndConstantVolumes)
         const Frame fr = renderWith(cpu, bricks, view, r);
         ASSERT_EQ(fr.status, Status::Ok);
         EXPECT_EQ(frameViolations(fr), 0);
-        const double tol = fr.stats.kind == FrameKind::Predicted ? 0.35 : 1e-3;
+        const double tol = fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 1e-3;
         int inBox = 0, disagree = 0;
         double maxErr = 0.0;
         for (int y = 0; y < 40; ++y)
@@ -672,7 +680,7 @@ TEST(Extremes, PlateauOfManyVoxelsExactlyAtTheIsovalueIsHitOnItsFace)
   // A cube of voxels [12, 28]^3 valued exactly 5 in a volume of 0: the surface at iso 5
   // is the cube's face (the ramp reaches 5 at x = 12). Expected: every ray that meets
   // the cube's face clearly inside it hits the face, at t within 1e-3 voxel in full frames
-  // and 0.35 voxel in predicted ones.
+  // and refinedBracket in predicted ones.
   const glm::ivec3 dims(41);
   const std::vector<float> data = test::sampleGrid<float>(dims, [](glm::dvec3 p) {
     const bool in = p.x >= 12 && p.x <= 28 && p.y >= 12 && p.y <= 28 && p.z >= 12 && p.z <= 28;
@@ -692,7 +700,7 @@ TEST(Extremes, PlateauOfManyVoxelsExactlyAtTheIsovalueIsHitOnItsFace)
     const Frame fr = renderWith(cpu, bricks, view, r);
     ASSERT_EQ(fr.status, Status::Ok);
     EXPECT_EQ(frameViolations(fr), 0);
-    const double tol = fr.stats.kind == FrameKind::Predicted ? 0.35 : 1e-3;
+    const double tol = fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 1e-3;
     int expected = 0, disagree = 0;
     double maxErr = 0.0;
     for (int y = 0; y < 40; ++y)
@@ -949,7 +957,7 @@ TEST(Extremes, RaysAlongAxesCellFacesAndEdgesAndBoxFaces)
 TEST(Extremes, CameraInsideTheVolumeAndOnTheBoxFace)
 {
   // Expected: the eye at the sphere's centre sees the sphere from inside: every pixel
-  // hits at t = R (within 0.02 voxel in full frames, 0.35 in predicted ones) while the
+  // hits at t = R (within 0.02 voxel in full frames, refinedBracket in predicted ones) while the
   // camera turns in place; an eye inside the box but outside the sphere, and an eye on
   // the box's face z = 0 looking in, match the analytic sphere (<= 2 % of the hits
   // disagree at the silhouette, depth within 0.08 voxel); an eye on the face looking out
@@ -972,7 +980,7 @@ TEST(Extremes, CameraInsideTheVolumeAndOnTheBoxFace)
       double maxErr = 0.0;
       for (float t : fr.t)
         maxErr = std::max(maxErr, std::abs(double(t) - s.radius));
-      EXPECT_LT(maxErr, fr.stats.kind == FrameKind::Predicted ? 0.35 : 0.02) << toString(fr.stats.kind);
+      EXPECT_LT(maxErr, fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 0.02) << toString(fr.stats.kind);
     }
   }
   struct Case
@@ -1010,7 +1018,7 @@ TEST(Extremes, CameraInsideTheVolumeAndOnTheBoxFace)
       }
       EXPECT_GT(k.expectedHits, 200) << c.what;
       EXPECT_LE(k.disagree, k.expectedHits / 50) << c.what << " frame " << f;
-      EXPECT_LT(k.maxErr, fr.stats.kind == FrameKind::Predicted ? 0.35 : 0.08) << c.what;
+      EXPECT_LT(k.maxErr, fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 0.08) << c.what;
     }
   }
 }
@@ -1059,7 +1067,7 @@ TEST(Extremes, NearAndFarPlanesCuttingTheVolume)
       }
       EXPECT_GT(k.expectedHits, 200) << c.what;
       EXPECT_LE(k.disagree, std::max(4, k.expectedHits / 40)) << c.what << " frame " << f;
-      EXPECT_LT(k.maxErr, fr.stats.kind == FrameKind::Predicted ? 0.35 : 0.08) << c.what;
+      EXPECT_LT(k.maxErr, fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 0.08) << c.what;
     }
   }
 }
@@ -1139,7 +1147,7 @@ TEST(Extremes, OneByOneImage)
     ASSERT_EQ(fr.status, Status::Ok);
     EXPECT_EQ(frameViolations(fr), 0);
     ASSERT_TRUE(fr.hit(0)) << "frame " << f;
-    EXPECT_NEAR(fr.t[0], glm::length(eye - s.centre) - s.radius, fr.stats.kind == FrameKind::Predicted ? 0.35 : 0.02);
+    EXPECT_NEAR(fr.t[0], glm::length(eye - s.centre) - s.radius, fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 0.02);
   }
 }
 
@@ -1359,7 +1367,7 @@ TEST(Extremes, Uint8At255Point5Int16NegativeIsovaluesAndDoubleNear1e300)
         const SphereCheck k = checkSphere(r, fr, s.dims, s.centre, -iso / 100.0);
         EXPECT_GT(k.expectedHits, 200);
         EXPECT_LE(k.disagree, k.expectedHits / 50) << "iso " << iso << " frame " << f;
-        EXPECT_LT(k.maxErr, fr.stats.kind == FrameKind::Predicted ? 0.35 : 0.08) << "iso " << iso;
+        EXPECT_LT(k.maxErr, fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 0.08) << "iso " << iso;
       }
     }
   }

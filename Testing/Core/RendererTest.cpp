@@ -153,7 +153,7 @@ TEST(Renderer, PredictedFramesMatchFullTraversalOnASmoothSurface)
 {
   // The paper's 1 degree per frame: compare each predicted frame with a full traversal of
   // the same camera. Thresholds: mismatch < 0.5 % of pixels, depth error within the
-  // refinement tolerance (a step of at most 1/kappaMin = 10 voxels halved 5 times).
+  // refinement tolerance (a step of at most 1/kappaMin voxels halved once per bisection).
   const SphereScene s;
   CpuRenderer cpu;
   VolumeBricks bricks;
@@ -192,7 +192,8 @@ TEST(Renderer, PredictedFramesMatchFullTraversalOnASmoothSurface)
     worstMismatch, worstDepth);
   EXPECT_EQ(predictedFrames, 9);
   EXPECT_LT(worstMismatch, 0.5);
-  EXPECT_LT(worstDepth, 10.0 / 32.0);
+  const TraversalSettings defaults;
+  EXPECT_LT(worstDepth, 1.0 / defaults.kappaMin / double(1 << defaults.refinementIterations));
 }
 
 TEST(Renderer, StatisticsAccountForEveryPixel)

@@ -76,6 +76,7 @@ int Rotate(const Case& c)
   predicted.Mapper->SetKappaMax(0.3);
   predicted.Mapper->CertifyLocalOff();
   predicted.Mapper->KeepMissesOff();
+  predicted.Mapper->SetRefinementIterations(5); // the limits below were measured with 5
   SetObliqueCamera(predicted.Renderer, image);
   full.Renderer->GetActiveCamera()->DeepCopy(predicted.Renderer->GetActiveCamera());
   const int interval = predicted.Mapper->GetFullRefreshInterval();
@@ -182,8 +183,8 @@ int Rotate(const Case& c)
 
 int TestPredictionBufferRotation(int, char*[])
 {
-  // 256x256, oblique view, 1 degree per frame, default settings but EXACT (alpha 10,
-  // kappa 0.1-0.3, 5 bisections). Worst predicted frame measured (CPU backend, Mesa):
+  // 256x256, oblique view, 1 degree per frame, the paper's settings (Rotate) and EXACT
+  // (alpha 10, kappa 0.1-0.3, 5 bisections). Worst predicted frame measured (CPU backend, Mesa):
   //   headsq 500: mismatch 0.204 %, median 0.0006, p99 117.2, max 142.3 voxels, 9.62 % behind
   //   bucky 80:   mismatch 0.645 %, median 0.0002, p99 23.6,  max 32.2 voxels, 12.38 % behind
   // p95 is 0.006-0.012 voxel one frame after a full frame and reaches 58.2 (headsq) and

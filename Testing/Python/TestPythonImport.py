@@ -35,12 +35,12 @@ class TestPythonImport(unittest.TestCase):
             (m.GetPredictionEnabled(), m.GetFullRefreshInterval(), m.GetKappaMin(), m.GetKappaMax(),
              m.GetBrickSize(), m.GetRefinementIterations(), m.GetNormalOrder(), m.GetIntersectionMode(),
              m.GetBackend(), m.GetNumberOfThreads(), m.GetMaximumPredictionAngle()),
-            (True, 10, 0.3, 0.4, 8, 5, 2, Mapper.LINEAR, Mapper.AUTO, 0, 10.0))
+            (True, 10, 0.3, 0.4, 8, 3, 2, Mapper.LINEAR, Mapper.AUTO, 0, 10.0))
 
     def test_minimum_samples_per_hit(self):
         # A bracket's 2 ends, the bisections and the gradient's 6 (order 2) or 12 (order 4).
         m = self.mapper
-        self.assertEqual(m.GetMinimumSamplesPerHit(), 2 + 5 + 6)
+        self.assertEqual(m.GetMinimumSamplesPerHit(), 2 + 3 + 6)
         m.SetRefinementIterations(9)
         m.SetNormalOrder(4)
         self.assertEqual(m.GetMinimumSamplesPerHit(), 2 + 9 + 12)
@@ -104,7 +104,7 @@ class TestPythonImport(unittest.TestCase):
         m.SetMaximumPredictionAngle(25.5)
         text = str(m)
         for line in ["PredictionEnabled: 1", "FullRefreshInterval: 7", "KappaMin: 0.3", "KappaMax: 0.4",
-                     "BrickSize: 16", "RefinementIterations: 5", "NormalOrder: 4", "IntersectionMode: exact",
+                     "BrickSize: 16", "RefinementIterations: 3", "NormalOrder: 4", "IntersectionMode: exact",
                      "Backend: cpu", "NumberOfThreads: 0", "MaximumPredictionAngle: 25.5"]:
             self.assertIn(line, text)
 

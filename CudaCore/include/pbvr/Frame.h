@@ -25,7 +25,10 @@ struct TraversalSettings
   float kappaMin = 0.3f;
   float kappaMax = 0.4f;
   int brickSize = 8;            ///< cells per brick edge
-  int refinementIterations = 5; ///< bisection iterations after a sparse/local bracket
+  /// Bisection iterations after a sparse/local bracket. 3 leaves a bracket of at most
+  /// 0.42 voxel for the final linear solve: as accurate as 5 against full traversal and
+  /// the analytic fields, and 5 % faster (performance.md).
+  int refinementIterations = 3;
   int normalOrder = 2;          ///< 2 or 4: O(h^2) or O(h^4) central differences
   IntersectionMode intersectionMode = IntersectionMode::Linear;
   /// Sparse traversal for every ray that needs a search (no full traversal, no local):

@@ -214,7 +214,7 @@
                          label="Refinement Iterations"
                          command="SetRefinementIterations"
                          number_of_elements="1"
-                         default_values="5">
+                         default_values="3">
         <IntRangeDomain name="range" min="0" max="20" />
         <Documentation>
           Bisection steps after sparse or local traversal brackets the surface; each
