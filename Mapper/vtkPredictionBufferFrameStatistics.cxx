@@ -42,6 +42,13 @@ void vtkPredictionBufferFrameStatistics::SetPredictionDetails(vtkTypeInt64 keptM
   this->Modified();
 }
 
+void vtkPredictionBufferFrameStatistics::SetOpaqueDepth(bool read, bool used)
+{
+  this->OpaqueDepthRead = read;
+  this->OpaqueDepthUsed = used;
+  this->Modified();
+}
+
 void vtkPredictionBufferFrameStatistics::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
@@ -52,6 +59,7 @@ void vtkPredictionBufferFrameStatistics::PrintSelf(ostream& os, vtkIndent indent
      << this->PixelsSparse << " / " << this->PixelsLocal << "\n";
   os << indent << "PixelsKeptMiss: " << this->PixelsKeptMiss << "\n";
   os << indent << "MotionRadius: " << this->MotionRadius << "\n";
+  os << indent << "OpaqueDepth (read, used): " << this->OpaqueDepthRead << ", " << this->OpaqueDepthUsed << "\n";
   os << indent << "Hits: " << this->Hits << "\n";
   os << indent << "Samples: " << this->Samples << "\n";
   os << indent << "Cells: " << this->Cells << "\n";

@@ -36,6 +36,15 @@ public:
   /// pixels (silhouette refresh, kept misses); -1 on full frames or when unknown.
   vtkGetMacro(MotionRadius, int);
 
+  ///@{
+  /// OpaqueDepthRead: the depth buffer was read back, because a renderer drawn so far
+  /// holds a visible prop other than a volume (without one it is not read: it cannot hold
+  /// opaque geometry). OpaqueDepthUsed: the rays stopped at the depth of opaque geometry
+  /// found there.
+  vtkGetMacro(OpaqueDepthRead, bool);
+  vtkGetMacro(OpaqueDepthUsed, bool);
+  ///@}
+
   /// Pixels that hit the surface.
   vtkGetMacro(Hits, vtkTypeInt64);
   /// Trilinear field evaluations (traversal, refinement and normals).
@@ -77,6 +86,8 @@ public:
   void SetBackendReason(const char* reason);
   /// Filled by the mapper (not for users).
   void SetPredictionDetails(vtkTypeInt64 keptMiss, int motionRadius);
+  /// Filled by the mapper (not for users).
+  void SetOpaqueDepth(bool read, bool used);
 
 protected:
   vtkPredictionBufferFrameStatistics() = default;
@@ -88,6 +99,8 @@ protected:
   vtkTypeInt64 PixelsLocal = 0;
   vtkTypeInt64 PixelsKeptMiss = 0;
   int MotionRadius = -1;
+  bool OpaqueDepthRead = false;
+  bool OpaqueDepthUsed = false;
   vtkTypeInt64 Hits = 0;
   vtkTypeInt64 Samples = 0;
   vtkTypeInt64 Cells = 0;

@@ -7,6 +7,7 @@
 #include "pbvrImageTest.h"
 
 #include "vtkCubeSource.h"
+#include "vtkPredictionBufferFrameStatistics.h"
 #include "vtkUnsignedCharArray.h"
 
 #include <cstdlib>
@@ -50,6 +51,23 @@ int TestPredictionBufferOpaqueBox(int argc, char* argv[])
   window->Render();
   vtkNew<vtkUnsignedCharArray> before;
   window->GetPixelData(0, 0, 299, 299, 0, before, 0);
+  vtkPredictionBufferFrameStatistics* stats = scene.Mapper->GetLastFrameStatistics();
+  if (!stats->GetOpaqueDepthRead() || !stats->GetOpaqueDepthUsed())
+  {
+    std::cerr << "The bar drawn before the volume did not stop the rays (depth read " << stats->GetOpaqueDepthRead()
+              << ", used " << stats->GetOpaqueDepthUsed() << ").\n";
+    return EXIT_FAILURE;
+  }
+  // Hidden, it draws nothing: the depth buffer is not read back, and the rays run on.
+  barActor->VisibilityOff();
+  window->Render();
+  if (stats->GetOpaqueDepthRead() || stats->GetOpaqueDepthUsed())
+  {
+    std::cerr << "With the bar hidden the depth buffer was still read (" << stats->GetOpaqueDepthRead()
+              << ") or used (" << stats->GetOpaqueDepthUsed() << ").\n";
+    return EXIT_FAILURE;
+  }
+  barActor->VisibilityOn();
 
   // 2. The bar drawn after the surface, in a layer that keeps the depth buffer: now the
   // rays see no bar, and only the window depth the mapper wrote decides both occlusions.
@@ -65,6 +83,12 @@ int TestPredictionBufferOpaqueBox(int argc, char* argv[])
   window->Render();
   vtkNew<vtkUnsignedCharArray> after;
   window->GetPixelData(0, 0, 299, 299, 0, after, 0);
+  if (stats->GetOpaqueDepthRead() || stats->GetOpaqueDepthUsed())
+  {
+    std::cerr << "With the bar in a later layer the depth buffer was read (" << stats->GetOpaqueDepthRead()
+              << ") or used (" << stats->GetOpaqueDepthUsed() << ").\n";
+    return EXIT_FAILURE;
+  }
   vtkIdType differ = 0;
   for (vtkIdType i = 0; i < before->GetNumberOfValues(); i += 3)
     for (int c = 0; c < 3; ++c)
