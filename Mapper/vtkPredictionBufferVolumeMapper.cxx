@@ -20,8 +20,8 @@
 #include "vtkOpenGLState.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
-#include "vtkRenderWindowInteractor.h"
 #include "vtkPropCollection.h"
+#include "vtkRenderWindowInteractor.h"
 #include "vtkRenderer.h"
 #include "vtkRendererCollection.h"
 #include "vtkShaderProgram.h"
@@ -155,9 +155,9 @@ bool nonGhostRegion(vtkImageData* input, glm::vec3& lo, glm::vec3& hi)
 }
 
 // Whether the depth buffer may hold opaque geometry when `ren` draws its volumes: a
-// visible prop other than a volume in `ren` or in a renderer of a layer drawn before it
-// (volumes write no depth before theirs, except this mapper's own, which is composited by
-// the depth test).
+// visible prop other than a volume in `ren`, or in another renderer of its layer or of a
+// lower one, which may have drawn before it (volumes write no depth, except this
+// mapper's own, which the display's depth test composites).
 bool mayHoldOpaqueGeometry(vtkRenderWindow* win, vtkRenderer* ren)
 {
   vtkRendererCollection* renderers = win->GetRenderers();

@@ -604,8 +604,8 @@ TEST(Extremes, IsovalueOutsideTheRangeAndConstantVolumes)
   // Expected: an isovalue below the minimum or above the maximum gives no hit in any
   // frame kind, and sparse and local traversal take no sample (every brick is skipped);
   // a constant volume gives no hit at another value, and at its own value is hit where
-  // each ray enters the box (the plateau rule), to 1e-3 voxel in full frames and refinedBracket in
-  // predicted ones.
+  // each ray enters the box (the plateau rule), to 1e-3 voxel in full frames and
+  // refinedBracket in predicted ones.
   const SphereScene s(32, 10.0);
   float lo = s.data[0], hi = s.data[0];
   for (float v : s.data)
@@ -957,9 +957,9 @@ TEST(Extremes, RaysAlongAxesCellFacesAndEdgesAndBoxFaces)
 TEST(Extremes, CameraInsideTheVolumeAndOnTheBoxFace)
 {
   // Expected: the eye at the sphere's centre sees the sphere from inside: every pixel
-  // hits at t = R (within 0.02 voxel in full frames, refinedBracket in predicted ones) while the
-  // camera turns in place; an eye inside the box but outside the sphere, and an eye on
-  // the box's face z = 0 looking in, match the analytic sphere (<= 2 % of the hits
+  // hits at t = R (within 0.02 voxel in full frames, refinedBracket in predicted ones)
+  // while the camera turns in place; an eye inside the box but outside the sphere, and an
+  // eye on the box's face z = 0 looking in, match the analytic sphere (<= 2 % of the hits
   // disagree at the silhouette, depth within 0.08 voxel); an eye on the face looking out
   // sees nothing.
   const SphereScene s;
@@ -980,7 +980,8 @@ TEST(Extremes, CameraInsideTheVolumeAndOnTheBoxFace)
       double maxErr = 0.0;
       for (float t : fr.t)
         maxErr = std::max(maxErr, std::abs(double(t) - s.radius));
-      EXPECT_LT(maxErr, fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 0.02) << toString(fr.stats.kind);
+      EXPECT_LT(maxErr, fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 0.02)
+        << toString(fr.stats.kind);
     }
   }
   struct Case
@@ -1147,7 +1148,8 @@ TEST(Extremes, OneByOneImage)
     ASSERT_EQ(fr.status, Status::Ok);
     EXPECT_EQ(frameViolations(fr), 0);
     ASSERT_TRUE(fr.hit(0)) << "frame " << f;
-    EXPECT_NEAR(fr.t[0], glm::length(eye - s.centre) - s.radius, fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 0.02);
+    EXPECT_NEAR(fr.t[0], glm::length(eye - s.centre) - s.radius,
+      fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 0.02);
   }
 }
 
