@@ -642,6 +642,8 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       std::any_of(vs.opaqueDepth.begin(), vs.opaqueDepth.end(), [](float z) { return z < 1.0f; }))
       req.opaqueDepth = vs.opaqueDepth.data();
   }
+  else
+    std::vector<float>().swap(vs.opaqueDepth); // not held for a scene that needs none
 
   in.cpu.setThreads(this->NumberOfThreads);
   pbvr::FrameStatistics fs;

@@ -26,18 +26,11 @@ using namespace pbvr;
 using pbvr::test::Frame;
 using pbvr::test::frameViolations;
 using pbvr::test::renderOnce;
+using pbvr::test::refinedBracket;
 using pbvr::test::renderWith;
 
 namespace
 {
-
-// What a predicted frame's hit may be off by: the sparse or local step that bracketed it
-// (at most 1/kappaMin voxels), halved by each bisection; the final linear solve stays
-// inside that bracket, and so does the root.
-double refinedBracket(const TraversalSettings& s)
-{
-  return 1.0 / double(s.kappaMin) / double(1 << s.refinementIterations);
-}
 
 struct HitDiff
 {

@@ -192,8 +192,7 @@ TEST(Renderer, PredictedFramesMatchFullTraversalOnASmoothSurface)
     worstMismatch, worstDepth);
   EXPECT_EQ(predictedFrames, 9);
   EXPECT_LT(worstMismatch, 0.5);
-  const TraversalSettings defaults;
-  EXPECT_LT(worstDepth, 1.0 / defaults.kappaMin / double(1 << defaults.refinementIterations));
+  EXPECT_LT(worstDepth, test::refinedBracket(TraversalSettings{}));
 }
 
 TEST(Renderer, StatisticsAccountForEveryPixel)

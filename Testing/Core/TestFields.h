@@ -152,4 +152,12 @@ inline glm::dvec3 orbitEye(glm::dvec3 target, double dist, double degrees)
   return target + dist * glm::dvec3(std::sin(a), 0.15, std::cos(a));
 }
 
+/// What a predicted frame's hit may be off by, in voxels: the sparse or local step that
+/// bracketed it (at most 1/kappaMin), halved by each bisection; the final linear solve
+/// stays inside that bracket, and so does the root.
+inline double refinedBracket(const TraversalSettings& s)
+{
+  return 1.0 / double(s.kappaMin) / double(1 << s.refinementIterations);
+}
+
 } // namespace pbvr::test
