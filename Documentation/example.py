@@ -104,6 +104,9 @@ def main():
     renderer.ResetCameraClippingRange()
 
     renWin = vtkRenderWindow()
+    # One sample per pixel: the ray-cast image gains nothing from multisampling, which
+    # costs llvmpipe 15-18 ms a 512^2 frame (Documentation/performance.md, fifth pass).
+    renWin.SetMultiSamples(0)
     renWin.SetSize(*args.size)
     renWin.AddRenderer(renderer)
     interactor = vtkRenderWindowInteractor()
