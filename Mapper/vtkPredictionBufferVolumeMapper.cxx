@@ -575,14 +575,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   // --- Backend: AUTO takes CUDA where the build has it and a device exists.
   pbvr::Renderer* backend = &in.cpu;
   std::string backendReason = "requested";
-  if (this->Backend != CPU && this->Predictor == REPROJECTION)
-  {
-    if (this->Backend == CUDA)
-      vtkErrorMacro("The reprojection predictor runs on the CPU only; rendering this frame on the CPU.");
-    backendReason = this->Backend == CUDA ? "cuda requested, reprojection predictor: CPU fallback"
-                                          : "auto: reprojection predictor is CPU only";
-  }
-  else if (this->Backend != CPU)
+  if (this->Backend != CPU)
   {
     if (!in.cudaProbed)
     {

@@ -64,7 +64,7 @@ public:
   enum Predictors
   {
     SAME_PIXEL = 0,  ///< the paper: each pixel starts from its own last hit
-    REPROJECTION = 1 ///< the last frame's hit points projected into this view (CPU backend only)
+    REPROJECTION = 1 ///< the last frame's hit points projected into this view
   };
 
   enum Backends
@@ -134,7 +134,7 @@ public:
   /// Where a predicted pixel's search starts (default SAME_PIXEL). REPROJECTION moves
   /// each of the last frame's hits to the pixel its point projects to in this view
   /// (Klein et al. 2005), so the start follows the rotation; pixels no hit lands on keep
-  /// their own value. CPU only: with it, AUTO renders on the CPU and CUDA is an error.
+  /// their own value. Both backends run it.
   vtkSetClampMacro(Predictor, int, SAME_PIXEL, REPROJECTION);
   vtkGetMacro(Predictor, int);
   ///@}

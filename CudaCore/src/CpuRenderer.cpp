@@ -135,46 +135,26 @@ double sampleCostNs(const VolumeDesc& desc, int hits)
   });
 }
 
-void reproject(const FrameParams& now, const Camera& before, glm::ivec3 dims, const float* in, float* out)
+void reproject(const FrameParams& now, glm::ivec3 dims, const float* in, float* out)
 {
   const int w = now.width, h = now.height;
   const size_t n = size_t(w) * size_t(h);
-  FrameParams then = now;
-  then.camera = before;
-  then.opaqueDepth = nullptr;
-  // Pass 1 scatters the hits into slots marked unwritten. A t >= 0 orders as its float
-  // bits do, so an atomic minimum on the bits keeps the nearest point that lands on a
-  // pixel whatever the order of the threads.
-  constexpr uint32_t kUnwritten = 0xFFFFFFFFu; // a NaN: never a t
-  const glm::vec3 viewDir = makePixelRay(now, dims, w / 2, h / 2).ray.dir; // parallel: every ray's
+  const FrameParams then = lastFrameParams(now);
+  const glm::vec3 viewDir = viewDirection(now, dims);
+  // Pass 1 scatters the hits, keeping the nearest that lands on each pixel.
   auto* bits = reinterpret_cast<uint32_t*>(out);
-  std::fill(bits, bits + n, kUnwritten);
+  std::fill(bits, bits + n, kReprojectionUnwritten);
   tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
     for (int y = rows.begin(); y != rows.end(); ++y)
       for (int x = 0; x < w; ++x)
       {
-        const float t = in[size_t(y) * w + x];
-        if (!(t >= 0.0f))
-          continue;
-        const glm::vec3 p = makePixelRay(then, dims, x, y).ray.at(t);
-        const glm::vec4 c = now.camera.indexToClip * glm::vec4(p, 1.0f);
-        if (!(c.w > 0.0f))
-          continue;
-        const glm::vec2 q = clipToPixel(c, w, h);
-        if (!(q.x >= 0.0f && q.x < float(w) && q.y >= 0.0f && q.y < float(h)))
-          continue;
-        const int xn = int(q.x), yn = int(q.y);
-        // t along the new pixel's ray: the distance from the eye, or for parallel rays,
-        // which start on the camera plane through the eye, the depth along the view.
-        const float tn = now.camera.parallel ? glm::dot(p - now.camera.eye, viewDir) : glm::length(p - now.camera.eye);
-        if (!(tn >= 0.0f))
-          continue;
+        size_t slot;
         uint32_t want;
-        std::memcpy(&want, &tn, sizeof want);
-        uint32_t* slot = bits + size_t(yn) * w + xn;
-        uint32_t have = __atomic_load_n(slot, __ATOMIC_RELAXED);
-        while (have == kUnwritten || want < have)
-          if (__atomic_compare_exchange_n(slot, &have, want, true, __ATOMIC_RELAXED, __ATOMIC_RELAXED))
+        if (!reprojectHit(now, then, dims, viewDir, x, y, in[size_t(y) * w + x], slot, want))
+          continue;
+        uint32_t have = __atomic_load_n(bits + slot, __ATOMIC_RELAXED);
+        while (want < have)
+          if (__atomic_compare_exchange_n(bits + slot, &have, want, true, __ATOMIC_RELAXED, __ATOMIC_RELAXED))
             break;
       }
   });
@@ -182,7 +162,7 @@ void reproject(const FrameParams& now, const Camera& before, glm::ivec3 dims, co
   // reprojection lost to rounding at a silhouette).
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i)
-      if (bits[i] == kUnwritten)
+      if (bits[i] == kReprojectionUnwritten)
         out[i] = in[i];
   });
 }
@@ -284,7 +264,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   FrameBuffers out;
   out.predictionIn = view.prediction.read();
   out.predictionOut = view.prediction.write();
-  if (!params.fullFrame && params.hasPreviousCamera && r.settings.predictor == Predictor::Reprojection)
+  if (reprojects(params))
   {
     try
     {
@@ -297,7 +277,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
       return Status::OutOfMemory;
     }
     auto pass = [&] {
-      reproject(params, params.previousCamera, r.volume.dims, out.predictionIn, view.reprojected.data());
+      reproject(params, r.volume.dims, out.predictionIn, view.reprojected.data());
     };
     if (threads_ > 0)
       tbb::task_arena(threads_).execute(pass);

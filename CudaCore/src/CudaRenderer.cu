@@ -87,6 +87,29 @@ __global__ void renderKernel(VolumeView<T> vol, BrickGrid grid, FrameParams para
       atomicAdd(reinterpret_cast<unsigned long long*>(totals) + k, (unsigned long long)block[k]);
 }
 
+// Predictor::Reprojection, pass 1: each hit of the last frame lands on a pixel of this
+// one (reprojectHit, as on the CPU); the nearest wins by an atomic minimum of the bits.
+__global__ void reprojectScatterKernel(FrameParams now, FrameParams then, glm::ivec3 dims, glm::vec3 viewDir,
+  const float* in, unsigned int* out)
+{
+  const int x = int(blockIdx.x * blockDim.x + threadIdx.x);
+  const int y = int(blockIdx.y * blockDim.y + threadIdx.y);
+  if (x >= now.width || y >= now.height)
+    return;
+  size_t slot;
+  uint32_t bits;
+  if (reprojectHit(now, then, dims, viewDir, x, y, in[size_t(y) * size_t(now.width) + size_t(x)], slot, bits))
+    atomicMin(out + slot, bits);
+}
+
+// Pass 2: a pixel no hit landed on keeps its own last value.
+__global__ void reprojectFillKernel(size_t n, const float* in, float* out)
+{
+  const size_t i = size_t(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (i < n && __float_as_uint(out[i]) == kReprojectionUnwritten)
+    out[i] = in[i];
+}
+
 // The outcome of one CUDA call as a Status, keeping the first failure's message.
 struct Check
 {
@@ -178,19 +201,20 @@ struct BricksKey
 // One view's device buffers: the two prediction halves and the frame's images.
 struct DeviceView
 {
-  DeviceBuffer prediction[2], rgba, depth, traversal, opaque;
+  DeviceBuffer prediction[2], rgba, depth, traversal, opaque, reprojected;
   int current = 0;             ///< the half the next frame reads
   uint64_t frameIndex = ~0ull; ///< the view's frame index the read half belongs to
 
   void release()
   {
-    for (DeviceBuffer* b : { &prediction[0], &prediction[1], &rgba, &depth, &traversal, &opaque })
+    for (DeviceBuffer* b : { &prediction[0], &prediction[1], &rgba, &depth, &traversal, &opaque, &reprojected })
       b->release();
     frameIndex = ~0ull;
   }
   size_t bytes() const
   {
-    return prediction[0].bytes + prediction[1].bytes + rgba.bytes + depth.bytes + traversal.bytes + opaque.bytes;
+    return prediction[0].bytes + prediction[1].bytes + rgba.bytes + depth.bytes + traversal.bytes + opaque.bytes +
+      reprojected.bytes;
   }
 };
 
@@ -422,6 +446,17 @@ struct CudaRenderer::Impl
     const dim3 threads{ unsigned(bw), unsigned(bh) };
     const dim3 blocks{ unsigned((r.width + bw - 1) / bw), unsigned((r.height + bh - 1) / bh) };
     cudaEventRecord(start, stream);
+    if (reprojects(params))
+    {
+      if (!dv.reprojected.reserve(n * sizeof(float), check) ||
+        !check(cudaMemsetAsync(dv.reprojected.ptr, 0xFF, n * sizeof(float), stream), "cudaMemset")) // unwritten
+        return check.status;
+      reprojectScatterKernel<<<blocks, threads, 0, stream>>>(params, lastFrameParams(params), r.volume.dims,
+        viewDirection(params, r.volume.dims), out.predictionIn, dv.reprojected.as<unsigned int>());
+      reprojectFillKernel<<<unsigned((n + 255) / 256), 256, 0, stream>>>(
+        n, out.predictionIn, dv.reprojected.as<float>());
+      out.predictionIn = dv.reprojected.as<float>();
+    }
     visitVolume(d, [&](auto vol) { launch(vol, grid, params, out, blocks, threads); });
     if (!check(cudaGetLastError(), "kernel launch"))
       return check.status;
@@ -524,8 +559,6 @@ Status CudaRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& v
   Status st = blockWidth < 1 || blockHeight < 1 || threads > 1024 ? Status::InvalidSettings : Status::Ok;
   if (st == Status::Ok && validate(r) == Status::Ok && threads > impl_->maxThreads(r.volume.type))
     st = Status::InvalidSettings; // more threads than the kernel's registers allow on this device
-  if (r.settings.predictor == Predictor::Reprojection)
-    st = Status::InvalidSettings; // the scatter pass exists on the CPU only
   FrameParams params;
   if (st == Status::Ok)
     st = prepareFrame(r, bricks, view, params, stats);

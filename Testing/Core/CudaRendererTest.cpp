@@ -84,13 +84,16 @@ test::Agreement renderBoth(CudaRenderer& gpu, Pair& p, const FrameRequest& r)
 }
 
 // An orbit of `frames` frames of 1 degree with prediction; every frame within `limits`.
-void expectOrbitAgrees(CudaRenderer& gpu, const Scene& s, int frames, int size)
+void expectOrbitAgrees(CudaRenderer& gpu, const Scene& s, int frames, int size,
+  Predictor predictor = Predictor::SamePixel)
 {
   Pair p;
   int predicted = 0;
   for (int f = 0; f < frames; ++f)
   {
-    const test::Agreement a = renderBoth(gpu, p, s.request(f, size));
+    FrameRequest r = s.request(f, size);
+    r.settings.predictor = predictor;
+    const test::Agreement a = renderBoth(gpu, p, r);
     predicted += p.gpuStats.kind == FrameKind::Predicted;
     const test::AgreementLimits& l = f == 0 ? test::kFullFrameLimits : test::kOrbitLimits;
     EXPECT_TRUE(test::within(a, l)) << "frame " << f << ": " << test::toString(a);
@@ -160,6 +163,15 @@ TEST(CudaRenderer, PredictedOrbitAgreesWithCpu)
   PBVR_CUDA_RENDERER(gpu);
   expectOrbitAgrees(*gpu, Scene::sphere(), 25, 128);
   expectOrbitAgrees(*gpu, Scene::torus(), 25, 128);
+}
+
+// Reprojection's scatter pass on the device (an atomic minimum) against the CPU's (a
+// compare-and-swap loop): the same nearest point wins each pixel.
+TEST(CudaRenderer, ReprojectedOrbitAgreesWithCpu)
+{
+  PBVR_CUDA_RENDERER(gpu);
+  expectOrbitAgrees(*gpu, Scene::sphere(), 25, 128, Predictor::Reprojection);
+  expectOrbitAgrees(*gpu, Scene::torus(), 25, 128, Predictor::Reprojection);
 }
 
 TEST(CudaRenderer, HeadsqOrbitAgreesWithCpu)

@@ -68,10 +68,23 @@ std::vector<float> RenderOnce(IsoScene& s, vtkImageData* image)
   return ReadDepth(s.Renderer);
 }
 
+// RenderOnce, then `turns` frames each turned 1 degree further; the last frame's depth.
+std::vector<float> RenderTurned(IsoScene& s, vtkImageData* image, int turns)
+{
+  RenderOnce(s, image);
+  for (int i = 0; i < turns; ++i)
+  {
+    s.Renderer->GetActiveCamera()->Azimuth(1.0);
+    s.Window->Render();
+  }
+  return ReadDepth(s.Renderer);
+}
+
 // The CPU frame and the frame under test: the same one where both are CPU frames, within
-// the CPU/CUDA agreement limits of Testing/Core/BackendAgreement.h where one is CUDA.
+// the CPU/CUDA agreement limits of Testing/Core/BackendAgreement.h where one is CUDA
+// (those of a full frame, or of predicted frames, which inherit earlier differences).
 void CheckAgrees(IsoScene& ref, const std::vector<float>& zRef, IsoScene& test, const std::vector<float>& zTest,
-  bool cuda, const std::string& what)
+  bool cuda, const std::string& what, bool predicted = false)
 {
   if (!cuda)
   {
@@ -80,7 +93,7 @@ void CheckAgrees(IsoScene& ref, const std::vector<float>& zRef, IsoScene& test, 
   }
   const DepthComparison c = CompareDepths(Unprojector(ref.Renderer), zRef, Unprojector(test.Renderer), zTest, 1.0);
   std::cout << what << ": mismatch " << c.MismatchPercent() << " %, depth error p99 " << c.P99() << " voxels\n";
-  Check(c.MismatchPercent() <= 0.05 && c.P99() <= 0.01, what + ": CUDA agrees with the CPU");
+  Check(c.MismatchPercent() <= (predicted ? 0.2 : 0.05) && c.P99() <= 0.01, what + ": CUDA agrees with the CPU");
 }
 } // namespace
 
@@ -156,24 +169,32 @@ int TestPredictionBufferBackend(int, char*[])
     Check(cudaScene.Mapper->GetLastFrameStatistics()->GetPredicted(), "the fallback frames keep the prediction");
   }
 
-  // The reprojection predictor exists on the CPU only: AUTO renders on the CPU and says
-  // why, with or without a device; CUDA requested is an error and a CPU frame.
+  // The reprojection predictor on each backend: a full frame, then three predicted ones
+  // (1 degree each) whose predictions are reprojected. With a device AUTO and CUDA render
+  // them there and agree with the CPU's within the limits of predicted frames; without
+  // one AUTO renders on the CPU, and CUDA requested is an error on each frame, each frame
+  // equal to the CPU's.
+  IsoScene cpuReproj(image, 20.0);
+  cpuReproj.Mapper->SetBackendToCPU();
+  cpuReproj.Mapper->SetPredictor(vtkPredictionBufferVolumeMapper::REPROJECTION);
+  const std::vector<float> zCpuReproj = RenderTurned(cpuReproj, image, 3);
+  Check(cpuReproj.Mapper->GetLastFrameStatistics()->GetPredicted(), "the CPU's reprojection frames are predicted");
   for (int backend : { vtkPredictionBufferVolumeMapper::AUTO, vtkPredictionBufferVolumeMapper::CUDA })
   {
+    const std::string name = backend == vtkPredictionBufferVolumeMapper::AUTO ? "AUTO" : "CUDA";
     IsoScene reproj(image, 20.0);
     reproj.Mapper->SetPredictor(vtkPredictionBufferVolumeMapper::REPROJECTION);
     reproj.Mapper->SetBackend(backend);
     vtkNew<ErrorCounter> reprojErrors;
     reproj.Mapper->AddObserver(vtkCommand::ErrorEvent, reprojErrors);
-    const std::vector<float> zReproj = RenderOnce(reproj, image);
+    const std::vector<float> zReproj = RenderTurned(reproj, image, 3);
     st = reproj.Mapper->GetLastFrameStatistics();
-    const std::string reason = st->GetBackendReason();
-    const bool wantError = backend == vtkPredictionBufferVolumeMapper::CUDA;
-    Check(std::string(st->GetBackend()) == "cpu" && reason.find("reprojection predictor") != std::string::npos &&
-        reprojErrors->Count == (wantError ? 1 : 0) &&
-        (!wantError || reprojErrors->Last.find("reprojection predictor runs on the CPU only") != std::string::npos),
-      "reprojection renders on the CPU: " + reason + ", errors " + std::to_string(reprojErrors->Count));
-    CheckAgrees(cpu, zCpu, reproj, zReproj, false, "reprojection predictor");
+    const int wantErrors = backend == vtkPredictionBufferVolumeMapper::CUDA && !device ? 4 : 0;
+    Check(std::string(st->GetBackend()) == (device ? "cuda" : "cpu") && st->GetPredicted() &&
+        reprojErrors->Count == wantErrors,
+      "reprojection, " + name + ": backend " + st->GetBackend() + " (" + st->GetBackendReason() + "), errors " +
+        std::to_string(reprojErrors->Count));
+    CheckAgrees(cpuReproj, zCpuReproj, reproj, zReproj, device, "reprojection predictor, " + name, true);
   }
 
   // A block the device cannot run is refused and that frame is rendered on the CPU.

@@ -1,7 +1,8 @@
 // The device check's renderer half (Testing/Device/run.sh): renders the same orbits on
 // the CPU and CUDA backends, asserts that they agree (BackendAgreement.h's limits), then
-// times full and predicted rotation at each image size on the CPU and, for each block
-// size, on CUDA. Writes agreement.md/json and bench.md/json under --out and prints both.
+// times full, predicted and reprojected rotation at each image size on the CPU and, for
+// each block size (reprojected: the first only), on CUDA. Writes agreement.md/json and
+// bench.md/json under --out and prints both.
 // Without a device the GPU half is skipped (said so in the output) and the CPU half runs.
 //
 //   pbvrDeviceBench --out DIR [--data DIR] [--extra NAME=PATH:ISO] [--frames N]
@@ -45,10 +46,11 @@ struct Scene
     // The bounding sphere fills about 90 % of the 30-degree view's height.
     dist = 0.5 * glm::length(extent) / (0.9 * std::tan(glm::radians(15.0)));
   }
-  FrameRequest request(int degree, int size, bool prediction) const
+  FrameRequest request(int degree, int size, bool prediction, Predictor predictor = Predictor::SamePixel) const
   {
     FrameRequest r = test::lookAtRequest(vol, test::orbitEye(centre, dist, double(degree)), centre, size, size, iso);
     r.settings.predictionEnabled = prediction;
+    r.settings.predictor = predictor;
     return r;
   }
 };
@@ -90,8 +92,18 @@ struct Timing
 
 // An orbit of `frames` frames of 1 degree on one backend. Frame 0 (the volume upload and
 // the brick build) is left out of the means.
-Timing timeOrbit(Renderer& backend, CudaRenderer* cuda, const Scene& s, int size, bool prediction, int frames)
+// Modes: full traversal, prediction from the pixel's own value, prediction reprojected.
+enum class Mode
 {
+  Full,
+  Predicted,
+  Reprojected
+};
+
+Timing timeOrbit(Renderer& backend, CudaRenderer* cuda, const Scene& s, int size, Mode mode, int frames)
+{
+  const bool prediction = mode != Mode::Full;
+  const Predictor predictor = mode == Mode::Reprojected ? Predictor::Reprojection : Predictor::SamePixel;
   VolumeBricks bricks;
   View view;
   std::vector<double> all, predictedMs, kernel;
@@ -99,7 +111,7 @@ Timing timeOrbit(Renderer& backend, CudaRenderer* cuda, const Scene& s, int size
   for (int f = 0; f < frames; ++f)
   {
     FrameStatistics st;
-    if (backend.render(s.request(f, size, prediction), bricks, view, st) != Status::Ok)
+    if (backend.render(s.request(f, size, prediction, predictor), bricks, view, st) != Status::Ok)
     {
       std::fprintf(stderr, "render failed on %s%s%s\n", backend.name(), cuda ? ": " : "",
         cuda ? cuda->lastError().c_str() : "");
@@ -115,7 +127,7 @@ Timing timeOrbit(Renderer& backend, CudaRenderer* cuda, const Scene& s, int size
   }
   t.scene = s.name;
   t.backend = backend.name();
-  t.mode = prediction ? "predicted" : "full";
+  t.mode = mode == Mode::Full ? "full" : (mode == Mode::Predicted ? "predicted" : "reprojected");
   t.size = size;
   t.frames = int(all.size());
   t.predicted = int(predictedMs.size());
@@ -344,19 +356,19 @@ int main(int argc, char** argv)
   CpuRenderer cpu;
   for (const auto& s : scenes)
     for (int size : sizes)
-      for (bool prediction : { false, true })
+      for (Mode mode : { Mode::Full, Mode::Predicted, Mode::Reprojected })
       {
-        Timing t = timeOrbit(cpu, nullptr, *s, size, prediction, cpuFrames);
+        Timing t = timeOrbit(cpu, nullptr, *s, size, mode, cpuFrames);
         t.block = "-";
         rows.push_back(t);
         std::fflush(stdout);
         for (const auto& b : blocks)
         {
-          if (!gpu)
-            break;
+          if (!gpu || (mode == Mode::Reprojected && &b != &blocks.front()))
+            break; // reprojection at the first block size of --blocks only
           gpu->blockWidth = b.first;
           gpu->blockHeight = b.second;
-          Timing g = timeOrbit(*gpu, gpu.get(), *s, size, prediction, frames);
+          Timing g = timeOrbit(*gpu, gpu.get(), *s, size, mode, frames);
           g.block = std::to_string(b.first) + "x" + std::to_string(b.second);
           rows.push_back(g);
         }

@@ -12,8 +12,8 @@
 #     skipping);
 #  3. pbvrDeviceBench: CPU-vs-CUDA agreement on orbits of the analytic sphere and
 #     Data/headsq (and ../shared/data/engine where present), then the table of frame
-#     times for full and predicted rotation at 512^2 and 1024^2, CPU and three CUDA
-#     block sizes;
+#     times for full, predicted and reprojected rotation at 512^2 and 1024^2, CPU and
+#     three CUDA block sizes (reprojected: the first);
 #  4. on a GPU, when time and ParaView allow (started by 150 s, its build cut at 120 s),
 #     the mapper end to end
 #     (TestPredictionBufferBackend: AUTO picks CUDA and agrees with the CPU).

@@ -11,6 +11,8 @@
 #include "pbvr/Traversal.h"
 #include "pbvr/Volume.h"
 
+#include <cstring>
+
 namespace pbvr
 {
 
@@ -122,8 +124,8 @@ struct FrameParams
   /// missed without generating a ray (see screenBoxOf). Default: the whole screen.
   glm::ivec2 boxLo{ 0 }, boxHi{ 1 << 30 };
   const float* opaqueDepth = nullptr;  ///< window depth of opaque geometry per pixel, or null
-  bool hasPreviousCamera = false;      ///< host only: the last frame's camera (Predictor::Reprojection)
-  Camera previousCamera;
+  bool hasPreviousCamera = false;      ///< the last frame's camera, for Predictor::Reprojection
+  Camera previousCamera;               ///< (see lastFrameParams)
 };
 
 /// Per-pixel outputs. Pixel (x, y) is at index x + width * y, y = 0 the bottom row
@@ -188,6 +190,64 @@ PBVR_HOSTDEV inline PixelRay makePixelRay(const FrameParams& p, glm::ivec3 dims,
   }
   r.span = intersectBox(r.ray, glm::vec3(0.0f), glm::vec3(dims - 1), tNear, tFar);
   return r;
+}
+
+/// Predictor::Reprojection (Klein et al. 2005) marks a pixel that no hit of the last frame
+/// landed on with these bits: a NaN, so never a t, and above the bits of every t >= 0.
+constexpr uint32_t kReprojectionUnwritten = 0xFFFFFFFFu;
+
+/// The frame `now` as the last frame saw it: its camera, and no opaque depth (which
+/// belongs to this frame). What reprojectHit reads the last frame's rays from.
+inline FrameParams lastFrameParams(const FrameParams& now)
+{
+  FrameParams then = now;
+  then.camera = now.previousCamera;
+  then.opaqueDepth = nullptr;
+  return then;
+}
+
+/// The direction of the centre pixel's ray; with parallel projection, every ray's.
+inline glm::vec3 viewDirection(FrameParams p, glm::ivec3 dims)
+{
+  p.opaqueDepth = nullptr; // the direction does not depend on it (and it may be a device pointer)
+  return makePixelRay(p, dims, p.width / 2, p.height / 2).ray.dir;
+}
+
+/// Whether a frame's prediction is reprojected from the last frame's view before use.
+inline bool reprojects(const FrameParams& p)
+{
+  return !p.fullFrame && p.hasPreviousCamera && p.settings.predictor == Predictor::Reprojection;
+}
+
+/// Predictor::Reprojection for pixel (x, y) of the last frame, whose value was `t`: the
+/// index of the pixel of this frame that its hit point lands on, and the point's t along
+/// that pixel's ray as float bits. A t >= 0 orders as its bits do, so the nearest of the
+/// points landing on a pixel is an atomic minimum of the bits, in any order of threads.
+/// `viewDir` is the view direction: for parallel rays, which start on the camera plane
+/// through the eye, t is the depth along it. False for a miss, and for a point that lands
+/// off the screen or behind the eye.
+PBVR_HOSTDEV inline bool reprojectHit(const FrameParams& now, const FrameParams& then, glm::ivec3 dims,
+  glm::vec3 viewDir, int x, int y, float t, size_t& slot, uint32_t& bits)
+{
+  if (!(t >= 0.0f))
+    return false;
+  const glm::vec3 p = makePixelRay(then, dims, x, y).ray.at(t);
+  const glm::vec4 c = now.camera.indexToClip * glm::vec4(p, 1.0f);
+  if (!(c.w > 0.0f))
+    return false;
+  const glm::vec2 q = clipToPixel(c, now.width, now.height);
+  if (!(q.x >= 0.0f && q.x < float(now.width) && q.y >= 0.0f && q.y < float(now.height)))
+    return false;
+  const float tn = now.camera.parallel ? glm::dot(p - now.camera.eye, viewDir) : glm::length(p - now.camera.eye);
+  if (!(tn >= 0.0f))
+    return false;
+  slot = size_t(int(q.y)) * size_t(now.width) + size_t(int(q.x));
+#if defined(__CUDA_ARCH__)
+  bits = __float_as_uint(tn);
+#else
+  std::memcpy(&bits, &tn, sizeof bits);
+#endif
+  return true;
 }
 
 /// Direction k (0..7) of the neighbourhood star: row, column and diagonals.

@@ -131,11 +131,11 @@ void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int h
 /// voxels, 5 bisection points inside it and an O(h^2) gradient (13 samples).
 double sampleCostNs(const VolumeDesc& vol, int hits);
 
-/// Predictor::Reprojection: `out` becomes `in` (the last frame's buffer, seen from camera
-/// `before`) with every hit moved to the pixel its point projects to in `now`'s view and
-/// given its t along that pixel's ray; where several land on one pixel the nearest wins.
-/// Pixels no hit lands on keep their own last value.
-void reproject(const FrameParams& now, const Camera& before, glm::ivec3 dims, const float* in, float* out);
+/// Predictor::Reprojection on the CPU: `out` becomes `in` (the last frame's buffer, seen
+/// from `now.previousCamera`) with every hit moved to the pixel its point projects to in
+/// `now`'s view and given its t along that pixel's ray (reprojectHit); where several land
+/// on one pixel the nearest wins. Pixels no hit lands on keep their own last value.
+void reproject(const FrameParams& now, glm::ivec3 dims, const float* in, float* out);
 
 /// Validation alone (also used by callers that want the message before rendering).
 Status validate(const FrameRequest& request);

@@ -25,7 +25,7 @@ inline const char* statusMessage(Status s)
     case Status::InvalidSettings:
       return "invalid settings: need fullRefreshInterval >= 1, 0 < kappaMin <= kappaMax, brickSize >= 1, "
              "0 <= refinementIterations <= 30, normalOrder 2 or 4, silhouetteVoxels >= 0, a known refresh mode "
-             "and predictor (the CUDA backend: no reprojection), 0 <= lightCount <= 8";
+             "and predictor, 0 <= lightCount <= 8";
     case Status::InvalidCamera: return "invalid camera: the index-to-clip matrix is singular or not finite";
     case Status::OutOfMemory: return "out of memory";
     case Status::DeviceError: return "device error: a CUDA call failed";

@@ -156,7 +156,7 @@
         <Documentation>
           Where a pixel's search starts. Same Pixel (default): its own last hit.
           Reprojection: the last frame's hits moved to where they now project; fewer
-          mismatched pixels, a few per cent slower, CPU only.
+          mismatched pixels, a few per cent slower.
         </Documentation>
       </IntVectorProperty>
 
