@@ -55,7 +55,7 @@ struct TraversalSettings
   /// cannot hold the isovalue cost no sample), so a nearer surface is found at once (Fig. 5).
   bool certifyLocal = true;
   /// The starting t of a predicted pixel: its own last value, or the nearest of the last
-  /// frame's hit points that project into it in this frame's view (CPU backend only).
+  /// frame's hit points that project into it in this frame's view.
   Predictor predictor = Predictor::SamePixel;
 };
 
