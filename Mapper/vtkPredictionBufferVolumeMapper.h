@@ -151,6 +151,16 @@ public:
   ///@}
 
   ///@{
+  /// A predicted hit whose surface the search no longer finds within one step of the
+  /// predicted depth (it finds none, or one farther away) is fully traversed in the same
+  /// frame (default on): the surface moved away, or it is thinner than a step and was
+  /// stepped over. Thin parts then stay on screen while the view turns.
+  vtkSetMacro(RetraverseLostHits, bool);
+  vtkGetMacro(RetraverseLostHits, bool);
+  vtkBooleanMacro(RetraverseLostHits, bool);
+  ///@}
+
+  ///@{
   /// The range of kappa mapped from brick variance; the step of sparse and local
   /// traversal is 1/kappa voxels (defaults 0.3 and 0.4: 2.5 to 3.3 voxels; the paper's 0.1
   /// and 0.3 give 3.3 to 10). Larger kappa: smaller steps, fewer missed surfaces, slower.
@@ -291,6 +301,7 @@ protected:
   double SilhouetteThreshold = 0.0;
   bool KeepMisses = true;
   bool CertifyLocal = true;
+  bool RetraverseLostHits = true;
   int Predictor = SAME_PIXEL;
   double KappaMin = 0.3;
   double KappaMax = 0.4;

@@ -64,7 +64,8 @@ PBVR_MODES = {
     "predict": {},
     # The paper's algorithm: a full frame every alpha frames, every predicted miss searched
     # again, local traversal uncertified.
-    "predict-paper": {"RefreshMode": 0, "KeepMisses": 0, "CertifyLocal": 0, "KappaMin": 0.1, "KappaMax": 0.3},
+    "predict-paper": {"RefreshMode": 0, "KeepMisses": 0, "CertifyLocal": 0, "RetraverseLostHits": 0,
+                      "KappaMin": 0.1, "KappaMax": 0.3},
     # The defaults without certification: faster, with Fig. 5's errors.
     "predict-uncertified": {"CertifyLocal": 0},
     "predict-fine": {"KappaMin": 0.5, "KappaMax": 1.0},

@@ -177,6 +177,61 @@ TEST(Refresh, CertifiedLocalKeepsAPredictedSheetThinnerThanAStep)
   EXPECT_NEAR(certified.t, full.t, 1e-2f);
 }
 
+// The same sheet, with a solid slab behind it, predicted 0.6 voxel behind where it now
+// lies (it moved toward the eye): the walk samples at the prediction outside the sheet
+// and steps over it to the slab. That hit lies beyond a step from the prediction, so with
+// retraverseLostHits the pixel is fully traversed and shows the sheet; without, the slab.
+// A surface found again within a step of its prediction is not traversed again.
+TEST(Refresh, ALostThinSheetIsFullyTraversedAtOnce)
+{
+  const glm::ivec3 dims(12, 12, 64);
+  auto scene = [&](bool sheet) {
+    std::vector<float> v(size_t(dims.x) * dims.y * dims.z, 0.0f);
+    for (int z = 0; z < dims.z; ++z)
+      for (int i = 0; i < dims.x * dims.y; ++i)
+        v[size_t(z) * dims.x * dims.y + i] = (sheet && z == 31) || z >= 50 ? 1.0f : 0.0f;
+    return v;
+  };
+  const std::vector<float> withSheet = scene(true), slabOnly = scene(false);
+  PixelRay pr;
+  pr.ray.origin = glm::vec3(5.3f, 6.1f, -10.0f);
+  pr.ray.dir = glm::vec3(0.0f, 0.0f, 1.0f);
+  pr.span = intersectBox(pr.ray, glm::vec3(0.0f), glm::vec3(dims - 1), 0.0f, kFar);
+  const float iso = 0.9f, sheetT = 10.0f + 30.9f, slabT = 10.0f + 49.9f;
+  TraversalSettings s;
+  s.kappaMin = s.kappaMax = 0.3f; // every step 3.33 voxels
+  s.refinementIterations = 5;
+  auto search = [&](const std::vector<float>& data, float predicted, bool retraverse, TraversalKind& kind,
+                  TraversalCounters& n) {
+    const VolumeDesc desc = test::describe(data, dims);
+    VolumeBricks bricks;
+    EXPECT_EQ(bricks.build(desc, 8), Status::Ok);
+    bricks.assignSteps(s.kappaMin, s.kappaMax);
+    s.retraverseLostHits = retraverse;
+    kind = TraversalKind::Local;
+    return predictedHitSearch(VolumeView<float>(desc), bricks.grid(), pr, predicted, iso, s, n, kind);
+  };
+  TraversalKind kind;
+  TraversalCounters n;
+  const TraversalResult kept = search(withSheet, sheetT + 0.6f, false, kind, n);
+  ASSERT_TRUE(kept.hit);
+  EXPECT_NEAR(kept.t, slabT, 1e-2f); // stepped over: the sheet vanishes for this frame
+  EXPECT_EQ(kind, TraversalKind::Local);
+  const TraversalResult again = search(withSheet, sheetT + 0.6f, true, kind, n);
+  ASSERT_TRUE(again.hit);
+  EXPECT_NEAR(again.t, sheetT, 1e-3f);
+  EXPECT_EQ(kind, TraversalKind::Full);
+  // The slab predicted half a voxel off is found within a step: local traversal's hit.
+  TraversalCounters nLocal, nFull;
+  const TraversalResult moved = search(slabOnly, slabT + 0.5f, true, kind, nLocal);
+  ASSERT_TRUE(moved.hit);
+  EXPECT_NEAR(moved.t, slabT, 1e-2f);
+  EXPECT_EQ(kind, TraversalKind::Local);
+  fullTraversal(VolumeView<float>(test::describe(slabOnly, dims)), pr.ray, pr.span, iso, IntersectionMode::Linear,
+    nFull, nullptr);
+  EXPECT_LT(nLocal.samples + nLocal.cells, nFull.samples + nFull.cells);
+}
+
 // The star's two paths (fixed index steps away from the edges, checked steps near them)
 // read exactly the pixels along a row, column or diagonal within the radius.
 TEST(Refresh, StarReadsItsArmsAndNothingElse)

@@ -31,6 +31,7 @@ int TestPredictionBufferPredictionImage(int argc, char* argv[])
   mapper->SetKappaMin(0.1);
   mapper->SetKappaMax(0.3);
   mapper->CertifyLocalOff();
+  mapper->RetraverseLostHitsOff();
   mapper->KeepMissesOff();
   vtkRenderer* renderer = scene.Renderer;
   vtkRenderWindow* window = scene.Window;

@@ -75,6 +75,7 @@ int Rotate(const Case& c)
   predicted.Mapper->SetKappaMin(0.1);
   predicted.Mapper->SetKappaMax(0.3);
   predicted.Mapper->CertifyLocalOff();
+  predicted.Mapper->RetraverseLostHitsOff();
   predicted.Mapper->KeepMissesOff();
   predicted.Mapper->SetRefinementIterations(5); // the limits below were measured with 5
   SetObliqueCamera(predicted.Renderer, image);

@@ -55,6 +55,7 @@ cases = [
     ("FullRefreshInterval", 7, mapper.GetFullRefreshInterval),
     ("RefreshMode", 0, mapper.GetRefreshMode),
     ("CertifyLocal", 0, mapper.GetCertifyLocal),
+    ("RetraverseLostHits", 0, mapper.GetRetraverseLostHits),
     ("KeepMisses", 0, mapper.GetKeepMisses),
     ("Predictor", 1, mapper.GetPredictor),
     ("SilhouetteThreshold", 3.5, mapper.GetSilhouetteThreshold),

@@ -54,6 +54,10 @@ struct TraversalSettings
   /// the span's start, sampled at the predicted t (certifiedLocalTraversal; bricks that
   /// cannot hold the isovalue cost no sample), so a nearer surface is found at once (Fig. 5).
   bool certifyLocal = true;
+  /// A predicted hit that local traversal loses (no hit, or one farther than the largest
+  /// step beyond the prediction) is fully traversed in the same frame: the surface moved
+  /// away, or it was thinner than a step and the walk stepped over it (predictedHitSearch).
+  bool retraverseLostHits = true;
   /// The starting t of a predicted pixel: its own last value, or the nearest of the last
   /// frame's hit points that project into it in this frame's view.
   Predictor predictor = Predictor::SamePixel;
@@ -327,6 +331,24 @@ PBVR_HOSTDEV inline bool keepsMiss(const FrameParams& p, const float* prediction
         anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return p.opaqueDepth[j] < 1.0f; })));
 }
 
+/// The search of a pixel predicted to hit at t = `predicted`: local traversal, then, where
+/// that loses the predicted surface and TraversalSettings::retraverseLostHits is set, full
+/// traversal, and `kind` becomes Full. Within one step of the prediction the walk, which
+/// samples at the prediction, brackets the same surface if it is still there and at least
+/// a step thick; a miss or a farther hit means it is not. A thin part found by a refresh is
+/// so found again in every frame, instead of waiting up to alpha frames for the next.
+template <class V>
+PBVR_HOSTDEV TraversalResult predictedHitSearch(const V& vol, const BrickGrid& grid, const PixelRay& pr,
+  float predicted, typename V::Real iso, const TraversalSettings& s, TraversalCounters& n, TraversalKind& kind)
+{
+  const TraversalResult hit =
+    localTraversal(vol, grid, pr.ray, pr.span, predicted, iso, s.refinementIterations, n, s.certifyLocal);
+  if (!s.retraverseLostHits || (hit.hit && hit.t <= predicted + 1.0f / s.kappaMin))
+    return hit;
+  kind = TraversalKind::Full;
+  return fullTraversal(vol, pr.ray, pr.span, iso, s.intersectionMode, n, &grid);
+}
+
 /// Algorithm 1 for pixel (x, y).
 template <class V>
 PBVR_HOSTDEV PixelResult renderPixel(
@@ -380,8 +402,7 @@ PBVR_HOSTDEV PixelResult renderPixel(
       hit = sparseTraversal(vol, grid, pr.ray, pr.span, iso, s.refinementIterations, res.counters);
       break;
     case TraversalKind::Local:
-      hit = localTraversal(
-        vol, grid, pr.ray, pr.span, predicted, iso, s.refinementIterations, res.counters, s.certifyLocal);
+      hit = predictedHitSearch(vol, grid, pr, predicted, iso, s, res.counters, res.kind);
       break;
     default: break;
   }

@@ -131,6 +131,19 @@
         </Documentation>
       </IntVectorProperty>
 
+      <IntVectorProperty name="RetraverseLostHits"
+                         label="Retraverse Lost Hits"
+                         command="SetRetraverseLostHits"
+                         number_of_elements="1"
+                         default_values="1">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          On (default): a pixel whose predicted surface is no longer found near its last
+          depth is fully traversed at once, so parts thinner than a step stay on screen
+          while the view turns. Off: a few per cent faster, such parts flicker.
+        </Documentation>
+      </IntVectorProperty>
+
       <IntVectorProperty name="KeepMisses"
                          label="Keep Misses"
                          command="SetKeepMisses"
@@ -292,6 +305,7 @@
             <Property name="FullRefreshInterval" />
             <Property name="RefreshMode" />
             <Property name="CertifyLocal" />
+            <Property name="RetraverseLostHits" />
             <Property name="KeepMisses" />
             <Property name="Predictor" />
             <Property name="SilhouetteThreshold" />

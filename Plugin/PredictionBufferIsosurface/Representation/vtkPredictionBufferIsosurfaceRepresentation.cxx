@@ -54,6 +54,11 @@ void vtkPredictionBufferIsosurfaceRepresentation::SetCertifyLocal(bool on)
   this->Mapper->SetCertifyLocal(on);
 }
 
+void vtkPredictionBufferIsosurfaceRepresentation::SetRetraverseLostHits(bool on)
+{
+  this->Mapper->SetRetraverseLostHits(on);
+}
+
 void vtkPredictionBufferIsosurfaceRepresentation::SetKeepMisses(bool on)
 {
   this->Mapper->SetKeepMisses(on);

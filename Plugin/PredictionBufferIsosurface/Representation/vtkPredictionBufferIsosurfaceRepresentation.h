@@ -71,6 +71,7 @@ public:
   void SetFullRefreshInterval(int alpha);
   void SetRefreshMode(int mode);
   void SetCertifyLocal(bool on);
+  void SetRetraverseLostHits(bool on);
   void SetKeepMisses(bool on);
   void SetPredictor(int predictor);
   void SetSilhouetteThreshold(double voxels);
