@@ -432,8 +432,13 @@ def run(args):
     acc = {n: Accuracy() for n in names}
     exact = {n: Accuracy() for n in names} if field else {}
     started = time.time()
+    order = list(modes.values())
     for f, cam in camera_path(image, args.axis, args.dtheta, args.frames):
-        for m in modes.values():
+        # The order turns by one mode each frame: a frame rendered right after a peer's
+        # (llvmpipe's threads, caches) was measured 10-18 % slower, so no mode may always
+        # follow the same one.
+        k = f % len(order)
+        for m in order[k:] + order[:k]:
             t, w = m.render(cam)
             m.times.append(t)
             m.walls.append(w)
