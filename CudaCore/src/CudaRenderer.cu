@@ -448,6 +448,7 @@ struct CudaRenderer::Impl
     cudaEventRecord(start, stream);
     if (reprojects(params))
     {
+      static_assert(kReprojectionUnwritten == 0xFFFFFFFFu, "the memset below writes it byte by byte");
       if (!dv.reprojected.reserve(n * sizeof(float), check) ||
         !check(cudaMemsetAsync(dv.reprojected.ptr, 0xFF, n * sizeof(float), stream), "cudaMemset")) // unwritten
         return check.status;

@@ -157,7 +157,7 @@ inline glm::dvec3 orbitEye(glm::dvec3 target, double dist, double degrees)
 /// stays inside that bracket, and so does the root.
 inline double refinedBracket(const TraversalSettings& s)
 {
-  return 1.0 / double(s.kappaMin) / double(1 << s.refinementIterations);
+  return double(s.largestStep()) / double(1 << s.refinementIterations);
 }
 
 } // namespace pbvr::test

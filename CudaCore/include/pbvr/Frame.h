@@ -26,6 +26,8 @@ struct TraversalSettings
   /// engine from 0.16 to 0.06 %, for 5-8 % more time (performance.md).
   float kappaMin = 0.3f;
   float kappaMax = 0.4f;
+  /// The longest step of sparse and local traversal, 1/kappaMin voxels.
+  PBVR_HOSTDEV float largestStep() const { return 1.0f / kappaMin; }
   int brickSize = 8;            ///< cells per brick edge
   /// Bisection iterations after a sparse/local bracket. 3 leaves a bracket of at most
   /// 0.42 voxel for the final linear solve: as accurate as 5 against full traversal and
@@ -343,7 +345,7 @@ PBVR_HOSTDEV TraversalResult predictedHitSearch(const V& vol, const BrickGrid& g
 {
   const TraversalResult hit =
     localTraversal(vol, grid, pr.ray, pr.span, predicted, iso, s.refinementIterations, n, s.certifyLocal);
-  if (!s.retraverseLostHits || (hit.hit && hit.t <= predicted + 1.0f / s.kappaMin))
+  if (!s.retraverseLostHits || (hit.hit && hit.t <= predicted + s.largestStep()))
     return hit;
   kind = TraversalKind::Full;
   return fullTraversal(vol, pr.ray, pr.span, iso, s.intersectionMode, n, &grid);
