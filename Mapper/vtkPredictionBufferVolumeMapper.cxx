@@ -562,6 +562,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   req.settings.keepMisses = this->KeepMisses;
   req.settings.certifyLocal = this->CertifyLocal;
   req.settings.retraverseLostHits = this->RetraverseLostHits;
+  req.settings.searchNeighbourDepths = this->SearchNeighbourDepths;
   req.settings.predictor = this->Predictor == REPROJECTION ? pbvr::Predictor::Reprojection : pbvr::Predictor::SamePixel;
   req.settings.intersectionMode =
     this->IntersectionMode == EXACT ? pbvr::IntersectionMode::Exact : pbvr::IntersectionMode::Linear;
@@ -831,6 +832,7 @@ void vtkPredictionBufferVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "KeepMisses: " << this->KeepMisses << "\n";
   os << indent << "CertifyLocal: " << this->CertifyLocal << "\n";
   os << indent << "RetraverseLostHits: " << this->RetraverseLostHits << "\n";
+  os << indent << "SearchNeighbourDepths: " << this->SearchNeighbourDepths << "\n";
   os << indent << "Predictor: " << (this->Predictor == REPROJECTION ? "reprojection" : "same pixel") << "\n";
   os << indent << "KappaMin: " << this->KappaMin << "\n";
   os << indent << "KappaMax: " << this->KappaMax << "\n";

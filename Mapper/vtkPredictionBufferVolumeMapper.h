@@ -93,7 +93,7 @@ public:
 
   ///@{
   /// alpha: one frame in this many is rendered by full traversal, repairing surfaces
-  /// that local traversal cannot see (default 10; 1 = always full).
+  /// that local traversal cannot see (default 20, the paper 10; 1 = always full).
   vtkSetClampMacro(FullRefreshInterval, int, 1, VTK_INT_MAX);
   vtkGetMacro(FullRefreshInterval, int);
   ///@}
@@ -158,6 +158,16 @@ public:
   vtkSetMacro(RetraverseLostHits, bool);
   vtkGetMacro(RetraverseLostHits, bool);
   vtkBooleanMacro(RetraverseLostHits, bool);
+  ///@}
+
+  ///@{
+  /// Where a neighbouring pixel last found the surface nearer than this pixel's
+  /// prediction (or found it while this pixel missed), this pixel's ray within a step of
+  /// that depth is searched cell by cell (default on): a part thinner than a step that
+  /// one pixel found spreads to its neighbours instead of waiting for their refresh.
+  vtkSetMacro(SearchNeighbourDepths, bool);
+  vtkGetMacro(SearchNeighbourDepths, bool);
+  vtkBooleanMacro(SearchNeighbourDepths, bool);
   ///@}
 
   ///@{
@@ -296,12 +306,13 @@ protected:
 
   bool PredictionEnabled = true;
   bool SparseOnly = false;
-  int FullRefreshInterval = 10;
+  int FullRefreshInterval = 20;
   int RefreshMode = ROLLING;
   double SilhouetteThreshold = 0.0;
   bool KeepMisses = true;
   bool CertifyLocal = true;
   bool RetraverseLostHits = true;
+  bool SearchNeighbourDepths = true;
   int Predictor = SAME_PIXEL;
   double KappaMin = 0.3;
   double KappaMax = 0.4;

@@ -59,13 +59,14 @@ BACKGROUND = (0.08, 0.09, 0.12)
 # The built-in modes. pbvr modes carry mapper settings (Set<Name>(value)).
 PBVR_MODES = {
     "full": {"PredictionEnabled": 0},
-    # The mapper's defaults: kappa 0.3-0.4, alpha 10 as a rolling refresh, kept misses,
-    # certified local traversal.
+    # The mapper's defaults: kappa 0.3-0.4, alpha 20 as a rolling refresh, kept misses,
+    # certified local traversal, lost hits retraversed, neighbours' depths searched.
     "predict": {},
     # The paper's algorithm: a full frame every alpha frames, every predicted miss searched
     # again, local traversal uncertified.
     "predict-paper": {"RefreshMode": 0, "KeepMisses": 0, "CertifyLocal": 0, "RetraverseLostHits": 0,
-                      "KappaMin": 0.1, "KappaMax": 0.3},
+                      "SearchNeighbourDepths": 0, "FullRefreshInterval": 10, "KappaMin": 0.1,
+                      "KappaMax": 0.3},
     # The defaults without certification: faster, with Fig. 5's errors.
     "predict-uncertified": {"CertifyLocal": 0},
     "predict-fine": {"KappaMin": 0.5, "KappaMax": 1.0},

@@ -36,13 +36,14 @@ def plot_frame_times(ax, r, title):
     import bench
     bench.plot_frame_times(ax, r, title)
 
-# name: mapper settings on top of predict's defaults (kappa 0.3-0.4, alpha 10, brick 8,
-# refinement 5, normal order 2, linear intersection). Grouped by the knob they turn.
+# name: mapper settings on top of predict's defaults (kappa 0.3-0.4, alpha 20, brick 8,
+# refinement 3, normal order 2, linear intersection). Grouped by the knob they turn.
 KNOBS = {
     "kappa": {"k0.05-0.15": "KappaMin=0.05,KappaMax=0.15", "k0.1-0.3": "KappaMin=0.1,KappaMax=0.3",
               "k0.25-0.5": "KappaMin=0.25,KappaMax=0.5",
               "k0.5-1": "KappaMin=0.5,KappaMax=1.0", "k1-2": "KappaMin=1.0,KappaMax=2.0"},
-    "alpha": {"a2": "FullRefreshInterval=2", "a5": "FullRefreshInterval=5", "a20": "FullRefreshInterval=20"},
+    "alpha": {"a2": "FullRefreshInterval=2", "a5": "FullRefreshInterval=5", "a10": "FullRefreshInterval=10",
+              "a40": "FullRefreshInterval=40"},
     "brick": {"b4": "BrickSize=4", "b16": "BrickSize=16", "b32": "BrickSize=32"},
     "refinement": {"r0": "RefinementIterations=0", "r2": "RefinementIterations=2", "r10": "RefinementIterations=10"},
     "normals": {"n4": "NormalOrder=4"},

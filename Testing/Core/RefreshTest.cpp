@@ -232,6 +232,101 @@ TEST(Refresh, ALostThinSheetIsFullyTraversedAtOnce)
   EXPECT_LT(nLocal.samples + nLocal.cells, nFull.samples + nFull.cells);
 }
 
+// searchNeighbourDepths' search: the sheet of ALostThinSheetIsFullyTraversedAtOnce, with
+// the slab behind it predicted (the sheet is new to this pixel) and the sheet's depth
+// known from a neighbour. The walk steps over the sheet to the slab, and without a
+// prediction (a searched miss, tp at the span's end) over it to nothing; the cells within
+// a step of the neighbour's depth hold it. Cells past tp are not searched.
+TEST(Refresh, CellsAroundANeighboursDepthHoldASheetThinnerThanAStep)
+{
+  const glm::ivec3 dims(12, 12, 64);
+  auto scene = [&](bool slab) {
+    std::vector<float> v(size_t(dims.x) * dims.y * dims.z, 0.0f);
+    for (int z = 0; z < dims.z; ++z)
+      for (int i = 0; i < dims.x * dims.y; ++i)
+        v[size_t(z) * dims.x * dims.y + i] = z == 31 || (slab && z >= 50) ? 1.0f : 0.0f;
+    return v;
+  };
+  const Ray ray{ glm::vec3(5.3f, 6.1f, -10.0f), glm::vec3(0.0f, 0.0f, 1.0f) };
+  const Interval span = intersectBox(ray, glm::vec3(0.0f), glm::vec3(dims - 1), 0.0f, kFar);
+  const float iso = 0.9f, sheetT = 10.0f + 30.9f, slabT = 10.0f + 49.9f, step = 1.0f / 0.3f;
+  for (const bool slab : { true, false })
+  {
+    const std::vector<float> data = scene(slab);
+    const VolumeDesc desc = test::describe(data, dims);
+    const VolumeView<float> vol(desc);
+    VolumeBricks bricks;
+    ASSERT_EQ(bricks.build(desc, 8), Status::Ok);
+    bricks.assignSteps(0.3f, 0.3f);
+    const float tp = slab ? slabT + kLocalPivotOffset : span.t1;
+    // The neighbour's crossing lies a little off this ray's (the sheet is seen at an angle there).
+    const Interval cells{ sheetT + 0.7f - step, sheetT + 0.7f + step };
+    TraversalCounters n;
+    const TraversalResult walked = certifiedLocalTraversal(vol, bricks.grid(), ray, span, tp, iso, 5, n);
+    EXPECT_EQ(walked.hit, slab);
+    if (slab)
+      EXPECT_NEAR(walked.t, slabT, 1e-2f);
+    TraversalCounters nCells;
+    const TraversalResult found = certifiedLocalTraversalWithCells(
+      vol, bricks.grid(), ray, span, tp, iso, 5, nCells, cells, IntersectionMode::Linear);
+    ASSERT_TRUE(found.hit) << "slab " << slab;
+    EXPECT_NEAR(found.t, sheetT, 1e-3f) << "slab " << slab;
+    EXPECT_GT(nCells.cells, 0u);
+    EXPECT_LE(nCells.cells, 8u); // the window's cells, up to the sheet: not the ray's
+    if (slab)
+    {
+      // The same window wholly behind tp (a neighbour's depth farther than the prediction).
+      TraversalCounters nBehind;
+      const Interval behind{ slabT + 2.0f, slabT + 4.0f };
+      const TraversalResult kept = certifiedLocalTraversalWithCells(
+        vol, bricks.grid(), ray, span, tp, iso, 5, nBehind, behind, IntersectionMode::Linear);
+      EXPECT_NEAR(kept.t, walked.t, 0.0f);
+      EXPECT_EQ(nBehind.cells, 0u);
+    }
+  }
+}
+
+// The whole frame: a sheet thinner than a step covers half of a slab, and as the view
+// turns its edge moves over pixels that saw the slab. Those are predicted at the slab, and
+// their walks step over the sheet. Without searchNeighbourDepths each waits for its
+// refresh; with it, the sheet's depth at the next pixel is searched cell by cell and the
+// sheet spreads with its edge. Both against full traversal of the same frames.
+TEST(Refresh, NeighbourDepthsSpreadAThinSheetAsItsEdgeMoves)
+{
+  const glm::ivec3 dims(48);
+  std::vector<float> data(size_t(dims.x) * dims.y * dims.z, 0.0f);
+  for (int z = 0; z < dims.z; ++z)
+    for (int y = 0; y < dims.y; ++y)
+      for (int x = 0; x < dims.x; ++x)
+        data[(size_t(z) * dims.y + y) * dims.x + x] = z <= 8 || (z == 29 && x <= 24) ? 1.0f : 0.0f;
+  const VolumeDesc vol = test::describe(data, dims);
+  const glm::dvec3 centre(23.5);
+  const int size = 96, frames = 12;
+  int wrong[2] = { 0, 0 };
+  for (const bool neighbours : { false, true })
+  {
+    CpuRenderer cpu(1);
+    VolumeBricks bricksFull, bricksPredict;
+    View full, predicted;
+    FrameStatistics st;
+    for (int f = 0; f < frames; ++f)
+    {
+      FrameRequest r = test::lookAtRequest(vol, test::orbitEye(centre, 120.0, -3.0 * f), centre, size, size, 0.9);
+      r.settings.searchNeighbourDepths = neighbours;
+      FrameRequest rf = r;
+      rf.settings.predictionEnabled = false;
+      ASSERT_EQ(cpu.render(rf, bricksFull, full, st), Status::Ok);
+      ASSERT_EQ(cpu.render(r, bricksPredict, predicted, st), Status::Ok);
+      const float* a = full.prediction.read();
+      const float* b = predicted.prediction.read();
+      for (size_t i = 0; i < size_t(size) * size; ++i)
+        wrong[neighbours] += (a[i] >= 0.0f) != (b[i] >= 0.0f) || std::abs(a[i] - b[i]) > 1.0f;
+    }
+  }
+  EXPECT_GT(wrong[0], 100); // the scene has the stepped-over sheet it is about
+  EXPECT_LT(wrong[1], wrong[0] / 4) << wrong[1] << " against " << wrong[0];
+}
+
 // The star's two paths (fixed index steps away from the edges, checked steps near them)
 // read exactly the pixels along a row, column or diagonal within the radius.
 TEST(Refresh, StarReadsItsArmsAndNothingElse)

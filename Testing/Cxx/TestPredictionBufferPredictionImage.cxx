@@ -28,10 +28,12 @@ int TestPredictionBufferPredictionImage(int argc, char* argv[])
   // The paper's buffer states (the baseline image): every predicted miss searched again,
   // the paper's kappa.
   mapper->SetRefreshModeToPeriodic();
+  mapper->SetFullRefreshInterval(10);
   mapper->SetKappaMin(0.1);
   mapper->SetKappaMax(0.3);
   mapper->CertifyLocalOff();
   mapper->RetraverseLostHitsOff();
+  mapper->SearchNeighbourDepthsOff();
   mapper->KeepMissesOff();
   vtkRenderer* renderer = scene.Renderer;
   vtkRenderWindow* window = scene.Window;

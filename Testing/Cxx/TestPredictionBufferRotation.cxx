@@ -72,10 +72,12 @@ int Rotate(const Case& c)
   // The paper's algorithm, whose errors this test characterises: periodic full frames,
   // no certification, every predicted miss searched again, the paper's kappa.
   predicted.Mapper->SetRefreshModeToPeriodic();
+  predicted.Mapper->SetFullRefreshInterval(10);
   predicted.Mapper->SetKappaMin(0.1);
   predicted.Mapper->SetKappaMax(0.3);
   predicted.Mapper->CertifyLocalOff();
   predicted.Mapper->RetraverseLostHitsOff();
+  predicted.Mapper->SearchNeighbourDepthsOff();
   predicted.Mapper->KeepMissesOff();
   predicted.Mapper->SetRefinementIterations(5); // the limits below were measured with 5
   SetObliqueCamera(predicted.Renderer, image);

@@ -96,8 +96,8 @@ grep -E '^\s*[0-9]+/[0-9]+ Test +#[0-9]+: cuda\.' "$OUT/ctest.log" | sed 's/^ */
 
 # --- 3. Agreement on real and analytic volumes, and the frame time table.
 FRAMES="${PBVR_DEVICE_FRAMES:-$([ "$GPU" = yes ] && echo 30 || echo 6)}"
-# The CPU rows are the baseline, not the subject: 20 frames still include a periodic
-# full frame (alpha = 10) and keep the CPU half near a minute on 16 cores.
+# The CPU rows are the baseline, not the subject: 20 frames still verify every pixel
+# once (the rolling refresh, alpha = 20) and keep the CPU half near a minute on 16 cores.
 CPU_FRAMES=$((FRAMES < 20 ? FRAMES : 20))
 EXTRA=()
 ENGINE="$ROOT/../shared/data/engine/engine.vti"

@@ -56,6 +56,7 @@ cases = [
     ("RefreshMode", 0, mapper.GetRefreshMode),
     ("CertifyLocal", 0, mapper.GetCertifyLocal),
     ("RetraverseLostHits", 0, mapper.GetRetraverseLostHits),
+    ("SearchNeighbourDepths", 0, mapper.GetSearchNeighbourDepths),
     ("KeepMisses", 0, mapper.GetKeepMisses),
     ("Predictor", 1, mapper.GetPredictor),
     ("SilhouetteThreshold", 3.5, mapper.GetSilhouetteThreshold),

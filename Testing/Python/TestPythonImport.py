@@ -34,8 +34,9 @@ class TestPythonImport(unittest.TestCase):
         self.assertEqual(
             (m.GetPredictionEnabled(), m.GetFullRefreshInterval(), m.GetKappaMin(), m.GetKappaMax(),
              m.GetBrickSize(), m.GetRefinementIterations(), m.GetNormalOrder(), m.GetIntersectionMode(),
-             m.GetBackend(), m.GetNumberOfThreads(), m.GetMaximumPredictionAngle(), m.GetRetraverseLostHits()),
-            (True, 10, 0.3, 0.4, 8, 3, 2, Mapper.LINEAR, Mapper.AUTO, 0, 10.0, True))
+             m.GetBackend(), m.GetNumberOfThreads(), m.GetMaximumPredictionAngle(), m.GetRetraverseLostHits(),
+             m.GetSearchNeighbourDepths()),
+            (True, 20, 0.3, 0.4, 8, 3, 2, Mapper.LINEAR, Mapper.AUTO, 0, 10.0, True, True))
 
     def test_minimum_samples_per_hit(self):
         # A bracket's 2 ends, the bisections and the gradient's 6 (order 2) or 12 (order 4).
@@ -60,6 +61,7 @@ class TestPythonImport(unittest.TestCase):
             ("NumberOfThreads", 3),
             ("MaximumPredictionAngle", 25.5),
             ("RetraverseLostHits", False),
+            ("SearchNeighbourDepths", False),
         ]:
             getattr(m, "Set" + name)(value)
             self.assertEqual(getattr(m, "Get" + name)(), value, name)
@@ -107,7 +109,7 @@ class TestPythonImport(unittest.TestCase):
         for line in ["PredictionEnabled: 1", "FullRefreshInterval: 7", "KappaMin: 0.3", "KappaMax: 0.4",
                      "BrickSize: 16", "RefinementIterations: 3", "NormalOrder: 4", "IntersectionMode: exact",
                      "Backend: cpu", "NumberOfThreads: 0", "MaximumPredictionAngle: 25.5",
-                     "RetraverseLostHits: 1"]:
+                     "RetraverseLostHits: 1", "SearchNeighbourDepths: 1"]:
             self.assertIn(line, text)
 
 

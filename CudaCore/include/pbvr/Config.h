@@ -10,8 +10,14 @@
 #define GLM_FORCE_CUDA
 #endif
 #define PBVR_HOSTDEV __host__ __device__
+#define PBVR_NOINLINE __noinline__
 #else
 #define PBVR_HOSTDEV
+#if defined(__GNUC__)
+#define PBVR_NOINLINE __attribute__((noinline))
+#else
+#define PBVR_NOINLINE
+#endif
 #endif
 
 #include <glm/glm.hpp>

@@ -20,7 +20,11 @@ namespace pbvr
 struct TraversalSettings
 {
   bool predictionEnabled = true;
-  int fullRefreshInterval = 10; ///< alpha: a full-traversal frame every alpha frames (4.4)
+  /// alpha: a full-traversal frame every alpha frames (4.4), or 1/alpha of the pixels each
+  /// predicted frame (RefreshMode::Rolling). The paper's 10 halved the errors the refresh
+  /// repairs before searchNeighbourDepths spread each repair to the next pixels; with it,
+  /// 20 is as fast as 10 was without it, at a third of the mismatches (performance.md).
+  int fullRefreshInterval = 20;
   /// dt = 1/kappa voxels (paper 4.5). The paper's range is 0.1-0.3; 0.3-0.4 (steps of 2.5
   /// to 3.3 voxels) brings the depth p99 of headsq under half a voxel and the mismatch of
   /// engine from 0.16 to 0.06 %, for 5-8 % more time (performance.md).
@@ -60,6 +64,12 @@ struct TraversalSettings
   /// step beyond the prediction) is fully traversed in the same frame: the surface moved
   /// away, or it was thinner than a step and the walk stepped over it (predictedHitSearch).
   bool retraverseLostHits = true;
+  /// Where one of a pixel's eight neighbours last hit the surface nearer than the pixel's
+  /// own prediction (by more than kNeighbourNearerVoxels), or hit it at all while the
+  /// pixel missed, the pixel's ray within a step of that neighbour's t is searched cell by
+  /// cell (neighbourCells): a part thinner than a step that the neighbour found, by a
+  /// refresh or by chance, is not stepped over, and spreads from pixel to pixel.
+  bool searchNeighbourDepths = true;
   /// The starting t of a predicted pixel: its own last value, or the nearest of the last
   /// frame's hit points that project into it in this frame's view.
   Predictor predictor = Predictor::SamePixel;
@@ -341,14 +351,43 @@ PBVR_HOSTDEV inline bool keepsMiss(const FrameParams& p, const float* prediction
 /// so found again in every frame, instead of waiting up to alpha frames for the next.
 template <class V>
 PBVR_HOSTDEV TraversalResult predictedHitSearch(const V& vol, const BrickGrid& grid, const PixelRay& pr,
-  float predicted, typename V::Real iso, const TraversalSettings& s, TraversalCounters& n, TraversalKind& kind)
+  float predicted, typename V::Real iso, const TraversalSettings& s, TraversalCounters& n, TraversalKind& kind,
+  Interval cells = {})
 {
-  const TraversalResult hit =
-    localTraversal(vol, grid, pr.ray, pr.span, predicted, iso, s.refinementIterations, n, s.certifyLocal);
+  const TraversalResult hit = localTraversal(
+    vol, grid, pr.ray, pr.span, predicted, iso, s.refinementIterations, n, s.certifyLocal, cells, s.intersectionMode);
   if (!s.retraverseLostHits || (hit.hit && hit.t <= predicted + s.largestStep()))
     return hit;
   kind = TraversalKind::Full;
   return fullTraversal(vol, pr.ray, pr.span, iso, s.intersectionMode, n, &grid);
+}
+
+/// How much nearer than a pixel's own prediction a neighbour's last hit must be for
+/// searchNeighbourDepths: a voxel, so that the depth steps between neighbours on a
+/// surface seen obliquely (a fraction of a voxel per pixel) do not count.
+constexpr float kNeighbourNearerVoxels = 1.0f;
+
+/// TraversalSettings::searchNeighbourDepths for pixel (x, y): the part of its ray within a
+/// step of the nearest t below `below` that one of its eight neighbours was predicted to
+/// hit; empty where none was. Eight reads of the prediction, which the neighbouring
+/// pixels have just read too (the diagonals found a quarter more of headsq's thin bone
+/// than the row and column alone).
+PBVR_HOSTDEV inline Interval neighbourCells(const FrameParams& p, const float* t, int x, int y, float below)
+{
+  float nearest = below;
+  for (int k = 0; k < 8; ++k)
+  {
+    const glm::ivec2 q = glm::ivec2(x, y) + starDirection(k);
+    if (q.x >= 0 && q.x < p.width && q.y >= 0 && q.y < p.height)
+    {
+      const float tq = t[int64_t(q.y) * p.width + q.x];
+      nearest = tq >= 0.0f && tq < nearest ? tq : nearest;
+    }
+  }
+  if (!(nearest < below))
+    return {};
+  const float step = p.settings.largestStep();
+  return { nearest - step, nearest + step };
 }
 
 /// Algorithm 1 for pixel (x, y).
@@ -401,11 +440,26 @@ PBVR_HOSTDEV PixelResult renderPixel(
       hit = fullTraversal(vol, pr.ray, pr.span, iso, s.intersectionMode, res.counters, &grid);
       break;
     case TraversalKind::Sparse:
-      hit = sparseTraversal(vol, grid, pr.ray, pr.span, iso, s.refinementIterations, res.counters);
+    {
+      // A searched miss with a neighbour's hit next to it: the search is the certified
+      // walk's, with no predicted t of its own (tp at the span's end).
+      const Interval cells = s.searchNeighbourDepths && !s.sparseOnly && pr.span.t1 > pr.span.t0
+        ? neighbourCells(p, out.predictionIn, x, y, kFar)
+        : Interval{};
+      hit = cells.empty()
+        ? sparseTraversal(vol, grid, pr.ray, pr.span, iso, s.refinementIterations, res.counters)
+        : certifiedLocalTraversalWithCells(vol, grid, pr.ray, pr.span, pr.span.t1, iso, s.refinementIterations,
+            res.counters, cells, s.intersectionMode);
       break;
+    }
     case TraversalKind::Local:
-      hit = predictedHitSearch(vol, grid, pr, predicted, iso, s, res.counters, res.kind);
+    {
+      const Interval cells = s.searchNeighbourDepths && s.certifyLocal
+        ? neighbourCells(p, out.predictionIn, x, y, predicted - kNeighbourNearerVoxels)
+        : Interval{};
+      hit = predictedHitSearch(vol, grid, pr, predicted, iso, s, res.counters, res.kind, cells);
       break;
+    }
     default: break;
   }
   res.hit = hit.hit;

@@ -482,6 +482,30 @@ PBVR_HOSTDEV TraversalResult certifiedLocalTraversal(const V& vol, const BrickGr
   return firstCrossing(walk, vol, grid, ray, iso, refineIterations, n);
 }
 
+/// certifiedLocalTraversal with `cells`, a part of the ray before tp, searched cell by
+/// cell (fullTraversal) instead of by steps: where a neighbouring pixel's ray found a
+/// surface that may be thinner than a step (TraversalSettings::searchNeighbourDepths).
+/// Kept out of line: few pixels take it, and inlined into the per-pixel function it made
+/// GCC stop inlining the walks that every pixel takes (predicted frames 5-9 % slower).
+template <class V>
+PBVR_NOINLINE PBVR_HOSTDEV TraversalResult certifiedLocalTraversalWithCells(const V& vol, const BrickGrid& grid,
+  const Ray& ray, Interval span, float tp, typename V::Real iso, int refineIterations, TraversalCounters& n,
+  Interval cells, IntersectionMode mode)
+{
+  const float c0 = maxf(cells.t0, span.t0), c1 = minf(cells.t1, tp);
+  if (cells.empty() || !(c1 > c0))
+    return certifiedLocalTraversal(vol, grid, ray, span, tp, iso, refineIterations, n);
+  SparseWalk<V> front;
+  front.begin(ray, grid, span.t0, c0, 1.0f);
+  const TraversalResult inFront = firstCrossing(front, vol, grid, ray, iso, refineIterations, n);
+  if (inFront.hit)
+    return inFront;
+  const TraversalResult inCells = fullTraversal(vol, ray, Interval{ c0, c1 }, iso, mode, n, &grid);
+  if (inCells.hit)
+    return inCells;
+  return certifiedLocalTraversal(vol, grid, ray, Interval{ c1, span.t1 }, tp, iso, refineIterations, n);
+}
+
 /// Local traversal (4.4, the text rather than the printed Algorithm 3, PAPER.md note 3):
 /// two sparse walks start at the predicted t (just beyond it, clamped into the span), one toward the eye
 /// and one away, and advance in lockstep, one step each per round, until one brackets
@@ -493,10 +517,12 @@ PBVR_HOSTDEV TraversalResult certifiedLocalTraversal(const V& vol, const BrickGr
 /// (brick boundaries shorten steps, so the two walks need not have covered the same
 /// distance). A nearer surface further toward the eye than that is not seen (the
 /// configuration of Fig. 5) and waits for the periodic full traversal, unless `certify`
-/// is set: then the search is certifiedLocalTraversal's, which finds it.
+/// is set: then the search is certifiedLocalTraversal's, which finds it (and, where
+/// `cells` is not empty, certifiedLocalTraversalWithCells').
 template <class V>
 PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid, const Ray& ray, Interval span,
-  float tPredicted, typename V::Real iso, int refineIterations, TraversalCounters& n, bool certify = false)
+  float tPredicted, typename V::Real iso, int refineIterations, TraversalCounters& n, bool certify = false,
+  Interval cells = {}, IntersectionMode mode = IntersectionMode::Linear)
 {
   using Real = typename V::Real;
   if (span.empty())
@@ -510,7 +536,9 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
   // bucky on an unchanged camera).
   const float tp = clampf(tPredicted + kLocalPivotOffset, span.t0, span.t1);
   if (certify)
-    return certifiedLocalTraversal(vol, grid, ray, span, tp, iso, refineIterations, n);
+    return cells.empty()
+      ? certifiedLocalTraversal(vol, grid, ray, span, tp, iso, refineIterations, n)
+      : certifiedLocalTraversalWithCells(vol, grid, ray, span, tp, iso, refineIterations, n, cells, mode);
   SparseWalk<V> back, fwd;
   back.begin(ray, grid, tp, span.t0, -1.0f);
   // The forward walk begins at its first step: most local hits are bracketed by the

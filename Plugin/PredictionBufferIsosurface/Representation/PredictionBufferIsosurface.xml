@@ -93,7 +93,7 @@
                          label="Full Refresh Interval (alpha)"
                          command="SetFullRefreshInterval"
                          number_of_elements="1"
-                         default_values="10">
+                         default_values="20">
         <IntRangeDomain name="range" min="1" max="100" />
         <Documentation>
           alpha: one interactive frame in this many is fully traversed, repairing
@@ -141,6 +141,20 @@
           On (default): a pixel whose predicted surface is no longer found near its last
           depth is fully traversed at once, so parts thinner than a step stay on screen
           while the view turns. Off: a few per cent faster, such parts flicker.
+        </Documentation>
+      </IntVectorProperty>
+
+      <IntVectorProperty name="SearchNeighbourDepths"
+                         label="Search Neighbour Depths"
+                         command="SetSearchNeighbourDepths"
+                         number_of_elements="1"
+                         default_values="1">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          On (default): where a neighbouring pixel found the surface nearer than this
+          pixel's last depth, the ray around that depth is searched cell by cell, so a
+          thin part found at one pixel spreads to the next. Off: a little faster, such
+          parts appear only where the refresh reaches.
         </Documentation>
       </IntVectorProperty>
 
@@ -306,6 +320,7 @@
             <Property name="RefreshMode" />
             <Property name="CertifyLocal" />
             <Property name="RetraverseLostHits" />
+            <Property name="SearchNeighbourDepths" />
             <Property name="KeepMisses" />
             <Property name="Predictor" />
             <Property name="SilhouetteThreshold" />

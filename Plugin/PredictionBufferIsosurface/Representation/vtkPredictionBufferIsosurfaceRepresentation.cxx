@@ -59,6 +59,11 @@ void vtkPredictionBufferIsosurfaceRepresentation::SetRetraverseLostHits(bool on)
   this->Mapper->SetRetraverseLostHits(on);
 }
 
+void vtkPredictionBufferIsosurfaceRepresentation::SetSearchNeighbourDepths(bool on)
+{
+  this->Mapper->SetSearchNeighbourDepths(on);
+}
+
 void vtkPredictionBufferIsosurfaceRepresentation::SetKeepMisses(bool on)
 {
   this->Mapper->SetKeepMisses(on);

@@ -72,6 +72,7 @@ public:
   void SetRefreshMode(int mode);
   void SetCertifyLocal(bool on);
   void SetRetraverseLostHits(bool on);
+  void SetSearchNeighbourDepths(bool on);
   void SetKeepMisses(bool on);
   void SetPredictor(int predictor);
   void SetSilhouetteThreshold(double voxels);
