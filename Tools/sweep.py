@@ -44,6 +44,8 @@ KNOBS = {
               "k0.5-1": "KappaMin=0.5,KappaMax=1.0", "k1-2": "KappaMin=1.0,KappaMax=2.0"},
     "alpha": {"a2": "FullRefreshInterval=2", "a5": "FullRefreshInterval=5", "a10": "FullRefreshInterval=10",
               "a40": "FullRefreshInterval=40"},
+    # SearchNeighbourDepths off, at this alpha and at the fifth pass's alpha 10 (its old defaults).
+    "neighbours": {"nonb": "SearchNeighbourDepths=0", "nonb-a10": "SearchNeighbourDepths=0,FullRefreshInterval=10"},
     "brick": {"b4": "BrickSize=4", "b16": "BrickSize=16", "b32": "BrickSize=32"},
     "refinement": {"r0": "RefinementIterations=0", "r2": "RefinementIterations=2", "r10": "RefinementIterations=10"},
     "normals": {"n4": "NormalOrder=4"},
