@@ -33,6 +33,20 @@ struct OffCentreScene
   }
 };
 
+// A column of 12 x 12 x 64 voxels, 0 but for a sheet one voxel thick at z = 31 and a slab
+// from z = 50 on (each where asked for), both 1: at iso 0.9 the sheet is 0.2 voxel thick
+// along z, thinner than any step.
+const glm::ivec3 kSheetDims(12, 12, 64);
+std::vector<float> sheetAndSlab(bool sheet, bool slab)
+{
+  const glm::ivec3 d = kSheetDims;
+  std::vector<float> v(size_t(d.x) * d.y * d.z, 0.0f);
+  for (int z = 0; z < d.z; ++z)
+    for (int i = 0; i < d.x * d.y; ++i)
+      v[size_t(z) * d.x * d.y + i] = (sheet && z == 31) || (slab && z >= 50) ? 1.0f : 0.0f;
+  return v;
+}
+
 int count(const View& v, TraversalKind k)
 {
   return int(std::count(v.traversal.begin(), v.traversal.end(), uint8_t(k)));
@@ -184,15 +198,8 @@ TEST(Refresh, CertifiedLocalKeepsAPredictedSheetThinnerThanAStep)
 // A surface found again within a step of its prediction is not traversed again.
 TEST(Refresh, ALostThinSheetIsFullyTraversedAtOnce)
 {
-  const glm::ivec3 dims(12, 12, 64);
-  auto scene = [&](bool sheet) {
-    std::vector<float> v(size_t(dims.x) * dims.y * dims.z, 0.0f);
-    for (int z = 0; z < dims.z; ++z)
-      for (int i = 0; i < dims.x * dims.y; ++i)
-        v[size_t(z) * dims.x * dims.y + i] = (sheet && z == 31) || z >= 50 ? 1.0f : 0.0f;
-    return v;
-  };
-  const std::vector<float> withSheet = scene(true), slabOnly = scene(false);
+  const glm::ivec3 dims = kSheetDims;
+  const std::vector<float> withSheet = sheetAndSlab(true, true), slabOnly = sheetAndSlab(false, true);
   PixelRay pr;
   pr.ray.origin = glm::vec3(5.3f, 6.1f, -10.0f);
   pr.ray.dir = glm::vec3(0.0f, 0.0f, 1.0f);
@@ -239,20 +246,13 @@ TEST(Refresh, ALostThinSheetIsFullyTraversedAtOnce)
 // a step of the neighbour's depth hold it. Cells past tp are not searched.
 TEST(Refresh, CellsAroundANeighboursDepthHoldASheetThinnerThanAStep)
 {
-  const glm::ivec3 dims(12, 12, 64);
-  auto scene = [&](bool slab) {
-    std::vector<float> v(size_t(dims.x) * dims.y * dims.z, 0.0f);
-    for (int z = 0; z < dims.z; ++z)
-      for (int i = 0; i < dims.x * dims.y; ++i)
-        v[size_t(z) * dims.x * dims.y + i] = z == 31 || (slab && z >= 50) ? 1.0f : 0.0f;
-    return v;
-  };
+  const glm::ivec3 dims = kSheetDims;
   const Ray ray{ glm::vec3(5.3f, 6.1f, -10.0f), glm::vec3(0.0f, 0.0f, 1.0f) };
   const Interval span = intersectBox(ray, glm::vec3(0.0f), glm::vec3(dims - 1), 0.0f, kFar);
   const float iso = 0.9f, sheetT = 10.0f + 30.9f, slabT = 10.0f + 49.9f, step = 1.0f / 0.3f;
   for (const bool slab : { true, false })
   {
-    const std::vector<float> data = scene(slab);
+    const std::vector<float> data = sheetAndSlab(true, slab);
     const VolumeDesc desc = test::describe(data, dims);
     const VolumeView<float> vol(desc);
     VolumeBricks bricks;
