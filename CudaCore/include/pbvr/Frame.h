@@ -21,9 +21,10 @@ struct TraversalSettings
 {
   bool predictionEnabled = true;
   /// alpha: a full-traversal frame every alpha frames (4.4), or 1/alpha of the pixels each
-  /// predicted frame (RefreshMode::Rolling). The paper's 10 halved the errors the refresh
-  /// repairs before searchNeighbourDepths spread each repair to the next pixels; with it,
-  /// 20 is as fast as 10 was without it, at a third of the mismatches (performance.md).
+  /// predicted frame (RefreshMode::Rolling). The paper uses 10. With searchNeighbourDepths
+  /// a part that the refresh finds spreads to the next pixels, so the refresh matters
+  /// less: at 512², 20 took 0.93-0.98x the time of 10 without it, with 2.5-6.8x fewer
+  /// mismatched pixels (performance.md, the sixth pass).
   int fullRefreshInterval = 20;
   /// dt = 1/kappa voxels (paper 4.5). The paper's range is 0.1-0.3; 0.3-0.4 (steps of 2.5
   /// to 3.3 voxels) brings the depth p99 of headsq under half a voxel and the mismatch of
