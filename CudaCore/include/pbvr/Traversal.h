@@ -492,8 +492,9 @@ PBVR_NOINLINE PBVR_HOSTDEV TraversalResult certifiedLocalTraversalWithCells(cons
   const Ray& ray, Interval span, float tp, typename V::Real iso, int refineIterations, TraversalCounters& n,
   Interval cells, IntersectionMode mode)
 {
+  // An empty `cells`, or one that lies wholly outside [span.t0, tp], clips to nothing.
   const float c0 = maxf(cells.t0, span.t0), c1 = minf(cells.t1, tp);
-  if (cells.empty() || !(c1 > c0))
+  if (!(c1 > c0))
     return certifiedLocalTraversal(vol, grid, ray, span, tp, iso, refineIterations, n);
   SparseWalk<V> front;
   front.begin(ray, grid, span.t0, c0, 1.0f);
