@@ -185,27 +185,44 @@ PBVR_HOSTDEV inline glm::vec2 clipToPixel(glm::vec4 c, int width, int height)
   return { (c.x / c.w + 1.0f) * 0.5f * float(width), (c.y / c.w + 1.0f) * 0.5f * float(height) };
 }
 
-PBVR_HOSTDEV inline PixelRay makePixelRay(const FrameParams& p, glm::ivec3 dims, int x, int y)
+/// The centre of pixel (x, y) in normalised device coordinates.
+PBVR_HOSTDEV inline glm::vec2 pixelCentreNdc(const FrameParams& p, int x, int y)
 {
-  const float nx = 2.0f * (float(x) + 0.5f) / float(p.width) - 1.0f;
-  const float ny = 2.0f * (float(y) + 0.5f) / float(p.height) - 1.0f;
-  const glm::vec3 pn = unproject(p.camera.clipToIndex, nx, ny, -1.0f);
-  const glm::vec3 pf = unproject(p.camera.clipToIndex, nx, ny, 1.0f);
+  return { 2.0f * (float(x) + 0.5f) / float(p.width) - 1.0f, 2.0f * (float(y) + 0.5f) / float(p.height) - 1.0f };
+}
+
+/// The primary ray of pixel (x, y), with the part of it between the near plane (or the
+/// eye, t >= 0) and the far plane as its span: makePixelRay before the box and the opaque
+/// depth clip it, and all that reprojectHit needs of the last frame's rays.
+PBVR_HOSTDEV inline PixelRay viewRay(const FrameParams& p, int x, int y)
+{
+  const glm::vec2 n = pixelCentreNdc(p, x, y);
+  const glm::vec3 pn = unproject(p.camera.clipToIndex, n.x, n.y, -1.0f);
+  const glm::vec3 pf = unproject(p.camera.clipToIndex, n.x, n.y, 1.0f);
   PixelRay r;
   r.ray.dir = glm::normalize(pf - pn);
   // Rays start at the eye (or the camera plane for parallel projection), not at the
   // near plane, so a pixel's t does not jump when the clipping range is reset.
   const glm::vec3& e = p.camera.eye;
   r.ray.origin = p.camera.parallel ? pn + glm::dot(e - pn, r.ray.dir) * r.ray.dir : e;
-  float tNear = maxf(glm::dot(pn - r.ray.origin, r.ray.dir), 0.0f);
-  float tFar = glm::dot(pf - r.ray.origin, r.ray.dir);
+  r.span = { maxf(glm::dot(pn - r.ray.origin, r.ray.dir), 0.0f), glm::dot(pf - r.ray.origin, r.ray.dir) };
+  return r;
+}
+
+PBVR_HOSTDEV inline PixelRay makePixelRay(const FrameParams& p, glm::ivec3 dims, int x, int y)
+{
+  PixelRay r = viewRay(p, x, y);
+  float tFar = r.span.t1;
   if (p.opaqueDepth)
   {
     const float z = p.opaqueDepth[int64_t(y) * p.width + x];
     if (z < 1.0f)
-      tFar = minf(glm::dot(unproject(p.camera.clipToIndex, nx, ny, 2.0f * z - 1.0f) - r.ray.origin, r.ray.dir), tFar);
+    {
+      const glm::vec2 n = pixelCentreNdc(p, x, y);
+      tFar = minf(glm::dot(unproject(p.camera.clipToIndex, n.x, n.y, 2.0f * z - 1.0f) - r.ray.origin, r.ray.dir), tFar);
+    }
   }
-  r.span = intersectBox(r.ray, glm::vec3(0.0f), glm::vec3(dims - 1), tNear, tFar);
+  r.span = intersectBox(r.ray, glm::vec3(0.0f), glm::vec3(dims - 1), r.span.t0, tFar);
   return r;
 }
 
@@ -248,7 +265,7 @@ PBVR_HOSTDEV inline bool reprojectHit(const FrameParams& now, const FrameParams&
 {
   if (!(t >= 0.0f))
     return false;
-  const glm::vec3 p = makePixelRay(then, dims, x, y).ray.at(t);
+  const glm::vec3 p = viewRay(then, x, y).ray.at(t);
   const glm::vec4 c = now.camera.indexToClip * glm::vec4(p, 1.0f);
   if (!(c.w > 0.0f))
     return false;
