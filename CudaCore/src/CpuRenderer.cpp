@@ -150,7 +150,7 @@ void reproject(const FrameParams& now, glm::ivec3 dims, const float* in, float* 
       {
         size_t slot;
         uint32_t want;
-        if (!reprojectHit(now, then, dims, viewDir, x, y, in[size_t(y) * w + x], slot, want))
+        if (!reprojectHit(now, then, viewDir, x, y, in[size_t(y) * w + x], slot, want))
           continue;
         uint32_t have = __atomic_load_n(bits + slot, __ATOMIC_RELAXED);
         while (want < have)

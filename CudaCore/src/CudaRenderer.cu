@@ -89,7 +89,7 @@ __global__ void renderKernel(VolumeView<T> vol, BrickGrid grid, FrameParams para
 
 // Predictor::Reprojection, pass 1: each hit of the last frame lands on a pixel of this
 // one (reprojectHit, as on the CPU); the nearest wins by an atomic minimum of the bits.
-__global__ void reprojectScatterKernel(FrameParams now, FrameParams then, glm::ivec3 dims, glm::vec3 viewDir,
+__global__ void reprojectScatterKernel(FrameParams now, FrameParams then, glm::vec3 viewDir,
   const float* in, unsigned int* out)
 {
   const int x = int(blockIdx.x * blockDim.x + threadIdx.x);
@@ -98,7 +98,7 @@ __global__ void reprojectScatterKernel(FrameParams now, FrameParams then, glm::i
     return;
   size_t slot;
   uint32_t bits;
-  if (reprojectHit(now, then, dims, viewDir, x, y, in[size_t(y) * size_t(now.width) + size_t(x)], slot, bits))
+  if (reprojectHit(now, then, viewDir, x, y, in[size_t(y) * size_t(now.width) + size_t(x)], slot, bits))
     atomicMin(out + slot, bits);
 }
 
@@ -452,7 +452,7 @@ struct CudaRenderer::Impl
       if (!dv.reprojected.reserve(n * sizeof(float), check) ||
         !check(cudaMemsetAsync(dv.reprojected.ptr, 0xFF, n * sizeof(float), stream), "cudaMemset")) // unwritten
         return check.status;
-      reprojectScatterKernel<<<blocks, threads, 0, stream>>>(params, lastFrameParams(params), r.volume.dims,
+      reprojectScatterKernel<<<blocks, threads, 0, stream>>>(params, lastFrameParams(params),
         viewDirection(params, r.volume.dims), out.predictionIn, dv.reprojected.as<unsigned int>());
       reprojectFillKernel<<<unsigned((n + 255) / 256), 256, 0, stream>>>(
         n, out.predictionIn, dv.reprojected.as<float>());

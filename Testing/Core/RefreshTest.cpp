@@ -327,6 +327,44 @@ TEST(Refresh, NeighbourDepthsSpreadAThinSheetAsItsEdgeMoves)
   EXPECT_LT(wrong[1], wrong[0] / 4) << wrong[1] << " against " << wrong[0];
 }
 
+// An oblique plane's depths step by more than kNeighbourNearerVoxels from pixel to pixel,
+// but the line through two opposite neighbours' depths passes the pixel's own: no window
+// is searched there. A nearer part at one neighbour, a nearer neighbour with no hit
+// opposite it (the surface's edge), and a searched miss next to hits each give the
+// window within a step of the nearer depth.
+TEST(Refresh, NeighbourWindowsSkipAnObliqueSurfaceButNotWhatLiesInFrontOfIt)
+{
+  FrameParams p;
+  p.width = 9;
+  p.height = 7;
+  const float step = p.settings.largestStep();
+  std::vector<float> plane(size_t(p.width) * p.height);
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x)
+      plane[size_t(y) * p.width + x] = 100.0f + 2.5f * float(x) + 0.5f * float(y);
+  for (int y = 1; y + 1 < p.height; ++y)
+    for (int x = 1; x + 1 < p.width; ++x)
+      EXPECT_TRUE(neighbourCells(p, plane.data(), x, y, plane[size_t(y) * p.width + x]).empty()) << x << "," << y;
+
+  const int x = 4, y = 3;
+  const size_t i = size_t(y) * p.width + x;
+  const float own = plane[i];
+  auto expectWindowAround = [&](const std::vector<float>& t, float pixel, float nearer) {
+    const Interval w = neighbourCells(p, t.data(), x, y, pixel);
+    EXPECT_FLOAT_EQ(w.t0, nearer - step);
+    EXPECT_FLOAT_EQ(w.t1, nearer + step);
+  };
+  std::vector<float> inFront = plane;
+  inFront[i + p.width - 1] = 80.0f; // a thin part that the neighbour at (3, 4) found
+  expectWindowAround(inFront, own, 80.0f);
+  std::vector<float> edge = plane;
+  edge[i + 1] = kHitBoxMissSurface; // the row ends at the pixel: (3, 3), 2.5 nearer, counts
+  expectWindowAround(edge, own, plane[i - 1]);
+  expectWindowAround(plane, kFar, plane[i - p.width - 1]); // a searched miss: the nearest hit
+  const std::vector<float> misses(plane.size(), kHitBoxMissSurface);
+  EXPECT_TRUE(neighbourCells(p, misses.data(), x, y, kFar).empty());
+}
+
 // The star's two paths (fixed index steps away from the edges, checked steps near them)
 // read exactly the pixels along a row, column or diagonal within the radius.
 TEST(Refresh, StarReadsItsArmsAndNothingElse)

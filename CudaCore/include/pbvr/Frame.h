@@ -260,7 +260,7 @@ inline bool reprojects(const FrameParams& p)
 /// `viewDir` is the view direction: for parallel rays, which start on the camera plane
 /// through the eye, t is the depth along it. False for a miss, and for a point that lands
 /// off the screen or behind the eye.
-PBVR_HOSTDEV inline bool reprojectHit(const FrameParams& now, const FrameParams& then, glm::ivec3 dims,
+PBVR_HOSTDEV inline bool reprojectHit(const FrameParams& now, const FrameParams& then,
   glm::vec3 viewDir, int x, int y, float t, size_t& slot, uint32_t& bits)
 {
   if (!(t >= 0.0f))
@@ -385,24 +385,40 @@ PBVR_HOSTDEV TraversalResult predictedHitSearch(const V& vol, const BrickGrid& g
 /// surface seen obliquely (a fraction of a voxel per pixel) do not count.
 constexpr float kNeighbourNearerVoxels = 1.0f;
 
-/// TraversalSettings::searchNeighbourDepths for pixel (x, y): the part of its ray within a
-/// step of the nearest t below `below` that one of its eight neighbours was predicted to
-/// hit; empty where none was. Eight reads of the prediction, which the neighbouring
-/// pixels have just read too (the diagonals found a quarter more of headsq's thin bone
-/// than the row and column alone).
-PBVR_HOSTDEV inline Interval neighbourCells(const FrameParams& p, const float* t, int x, int y, float below)
+/// The neighbour of pixel (x, y) opposite star direction k (starDirection(oppositeStar(k))
+/// is -starDirection(k)).
+PBVR_HOSTDEV inline int oppositeStar(int k)
 {
-  float nearest = below;
+  return k < 4 ? k ^ 1 : 11 - k;
+}
+
+/// TraversalSettings::searchNeighbourDepths for pixel (x, y), predicted to hit at `own`
+/// (kFar for a searched miss): the part of its ray within a step of the nearest t that one
+/// of its eight neighbours was predicted to hit in front of it, more than
+/// kNeighbourNearerVoxels nearer; empty where none was. On a surface seen obliquely one
+/// neighbour is nearer and the opposite one farther by about as much: the line through
+/// their depths passes the pixel's own, and nothing lies in front of it. Only a neighbour
+/// in front of that line (or with no opposite hit) counts: it saw something the pixel's
+/// walk may step over. Eight reads of the prediction, which the neighbouring pixels have
+/// just read too (the diagonals found a quarter more of headsq's thin bone than the row
+/// and column alone).
+PBVR_HOSTDEV inline Interval neighbourCells(const FrameParams& p, const float* t, int x, int y, float own)
+{
+  auto at = [&](int k) {
+    const glm::ivec2 q = glm::ivec2(x, y) + starDirection(k);
+    return q.x >= 0 && q.x < p.width && q.y >= 0 && q.y < p.height ? t[int64_t(q.y) * p.width + q.x] : kNoInfo;
+  };
+  float nearest = kFar;
   for (int k = 0; k < 8; ++k)
   {
-    const glm::ivec2 q = glm::ivec2(x, y) + starDirection(k);
-    if (q.x >= 0 && q.x < p.width && q.y >= 0 && q.y < p.height)
-    {
-      const float tq = t[int64_t(q.y) * p.width + q.x];
-      nearest = tq >= 0.0f && tq < nearest ? tq : nearest;
-    }
+    const float tq = at(k);
+    if (!(tq >= 0.0f && tq < own - kNeighbourNearerVoxels && tq < nearest))
+      continue;
+    const float to = at(oppositeStar(k));
+    if (!(to >= 0.0f && tq + to >= 2.0f * own - kNeighbourNearerVoxels))
+      nearest = tq;
   }
-  if (!(nearest < below))
+  if (!(nearest < kFar))
     return {};
   const float step = p.settings.largestStep();
   return { nearest - step, nearest + step };
@@ -473,7 +489,7 @@ PBVR_HOSTDEV PixelResult renderPixel(
     case TraversalKind::Local:
     {
       const Interval cells = s.searchNeighbourDepths && s.certifyLocal
-        ? neighbourCells(p, out.predictionIn, x, y, predicted - kNeighbourNearerVoxels)
+        ? neighbourCells(p, out.predictionIn, x, y, predicted)
         : Interval{};
       hit = predictedHitSearch(vol, grid, pr, predicted, iso, s, res.counters, res.kind, cells);
       break;
