@@ -35,10 +35,12 @@ void vtkPredictionBufferFrameStatistics::SetBackendReason(const char* reason)
   this->Modified();
 }
 
-void vtkPredictionBufferFrameStatistics::SetPredictionDetails(vtkTypeInt64 keptMiss, int motionRadius)
+void vtkPredictionBufferFrameStatistics::SetPredictionDetails(
+  vtkTypeInt64 keptMiss, int motionRadius, bool reprojected)
 {
   this->PixelsKeptMiss = keptMiss;
   this->MotionRadius = motionRadius;
+  this->Reprojected = reprojected;
   this->Modified();
 }
 
@@ -59,6 +61,7 @@ void vtkPredictionBufferFrameStatistics::PrintSelf(ostream& os, vtkIndent indent
      << this->PixelsSparse << " / " << this->PixelsLocal << "\n";
   os << indent << "PixelsKeptMiss: " << this->PixelsKeptMiss << "\n";
   os << indent << "MotionRadius: " << this->MotionRadius << "\n";
+  os << indent << "Reprojected: " << this->Reprojected << "\n";
   os << indent << "OpaqueDepth (read, used): " << this->OpaqueDepthRead << ", " << this->OpaqueDepthUsed << "\n";
   os << indent << "Hits: " << this->Hits << "\n";
   os << indent << "Samples: " << this->Samples << "\n";

@@ -36,6 +36,10 @@ public:
   /// pixels (silhouette refresh, kept misses); -1 on full frames or when unknown.
   vtkGetMacro(MotionRadius, int);
 
+  /// Whether the prediction was reprojected into this frame's view (Predictor
+  /// REPROJECTION, or ADAPTIVE on a frame whose camera moved enough).
+  vtkGetMacro(Reprojected, bool);
+
   ///@{
   /// OpaqueDepthRead: the depth buffer was read back, because a renderer drawn so far
   /// holds a visible prop other than a volume (without one it is not read: it cannot hold
@@ -85,7 +89,7 @@ public:
   /// Filled by the mapper (not for users).
   void SetBackendReason(const char* reason);
   /// Filled by the mapper (not for users).
-  void SetPredictionDetails(vtkTypeInt64 keptMiss, int motionRadius);
+  void SetPredictionDetails(vtkTypeInt64 keptMiss, int motionRadius, bool reprojected);
   /// Filled by the mapper (not for users).
   void SetOpaqueDepth(bool read, bool used);
 
@@ -99,6 +103,7 @@ protected:
   vtkTypeInt64 PixelsLocal = 0;
   vtkTypeInt64 PixelsKeptMiss = 0;
   int MotionRadius = -1;
+  bool Reprojected = false;
   bool OpaqueDepthRead = false;
   bool OpaqueDepthUsed = false;
   vtkTypeInt64 Hits = 0;

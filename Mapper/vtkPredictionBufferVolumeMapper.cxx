@@ -401,7 +401,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   // Until this frame is rendered the statistics say so: a frame refused below is blank.
   in.stats->SetValues(0, 0, 0, 0, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0, 0, false, "not rendered", "none", in.cpu.name());
   in.stats->SetBackendReason("not rendered");
-  in.stats->SetPredictionDetails(0, -1);
+  in.stats->SetPredictionDetails(0, -1, false);
   in.stats->SetOpaqueDepth(false, false);
   if (!ren || !vol)
   {
@@ -563,7 +563,9 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   req.settings.certifyLocal = this->CertifyLocal;
   req.settings.retraverseLostHits = this->RetraverseLostHits;
   req.settings.searchNeighbourDepths = this->SearchNeighbourDepths;
-  req.settings.predictor = this->Predictor == REPROJECTION ? pbvr::Predictor::Reprojection : pbvr::Predictor::SamePixel;
+  req.settings.predictor = this->Predictor == REPROJECTION ? pbvr::Predictor::Reprojection
+    : this->Predictor == ADAPTIVE                          ? pbvr::Predictor::Adaptive
+                                                           : pbvr::Predictor::SamePixel;
   req.settings.intersectionMode =
     this->IntersectionMode == EXACT ? pbvr::IntersectionMode::Exact : pbvr::IntersectionMode::Linear;
   req.volume = desc;
@@ -750,7 +752,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     fs.kind == pbvr::FrameKind::Predicted, pbvr::toString(fs.kind), pbvr::toString(fs.invalidation),
     backend->name());
   in.stats->SetBackendReason(backendReason.c_str());
-  in.stats->SetPredictionDetails(vtkTypeInt64(fs.pixels[int(TraversalKind::KeptMiss)]), fs.motionRadius);
+  in.stats->SetPredictionDetails(vtkTypeInt64(fs.pixels[int(TraversalKind::KeptMiss)]), fs.motionRadius, fs.reprojected);
   in.stats->SetOpaqueDepth(readDepth, req.opaqueDepth != nullptr);
 }
 
@@ -833,7 +835,9 @@ void vtkPredictionBufferVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "CertifyLocal: " << this->CertifyLocal << "\n";
   os << indent << "RetraverseLostHits: " << this->RetraverseLostHits << "\n";
   os << indent << "SearchNeighbourDepths: " << this->SearchNeighbourDepths << "\n";
-  os << indent << "Predictor: " << (this->Predictor == REPROJECTION ? "reprojection" : "same pixel") << "\n";
+  os << indent << "Predictor: "
+     << (this->Predictor == REPROJECTION ? "reprojection" : this->Predictor == ADAPTIVE ? "adaptive" : "same pixel")
+     << "\n";
   os << indent << "KappaMin: " << this->KappaMin << "\n";
   os << indent << "KappaMax: " << this->KappaMax << "\n";
   os << indent << "BrickSize: " << this->BrickSize << "\n";

@@ -63,8 +63,9 @@ public:
 
   enum Predictors
   {
-    SAME_PIXEL = 0,  ///< the paper: each pixel starts from its own last hit
-    REPROJECTION = 1 ///< the last frame's hit points projected into this view
+    SAME_PIXEL = 0,   ///< the paper: each pixel starts from its own last hit
+    REPROJECTION = 1, ///< the last frame's hit points projected into this view
+    ADAPTIVE = 2      ///< SAME_PIXEL while the camera moves little, REPROJECTION beyond
   };
 
   enum Backends
@@ -131,11 +132,14 @@ public:
   ///@}
 
   ///@{
-  /// Where a predicted pixel's search starts (default SAME_PIXEL). REPROJECTION moves
+  /// Where a predicted pixel's search starts (default ADAPTIVE). REPROJECTION moves
   /// each of the last frame's hits to the pixel its point projects to in this view
   /// (Klein et al. 2005), so the start follows the rotation; pixels no hit lands on keep
-  /// their own value. Both backends run it.
-  vtkSetClampMacro(Predictor, int, SAME_PIXEL, REPROJECTION);
+  /// their own value. ADAPTIVE reprojects the frames on which some point of the volume's
+  /// box moved by more than 1.5 steps (1.5/KappaMin voxels) in depth, and keeps each
+  /// pixel's own value on the others, where the reprojection pass costs more than it
+  /// saves. Both backends run it.
+  vtkSetClampMacro(Predictor, int, SAME_PIXEL, ADAPTIVE);
   vtkGetMacro(Predictor, int);
   ///@}
 
@@ -259,7 +263,10 @@ public:
 
   ///@{
   /// Largest turn of the view direction between two frames that the prediction is
-  /// trusted across, in degrees (default 10); beyond it the frame is fully traversed.
+  /// trusted across, in degrees (default 30); beyond it the frame is fully traversed.
+  /// Certified search keeps a predicted frame exact up to its steps at any turn; the
+  /// guard is for speed: at 30 degrees a frame the prediction was still 1.10-1.13x faster
+  /// than full traversal, at 45 degrees 1.03-1.06x (performance.md, the seventh pass).
   vtkSetClampMacro(MaximumPredictionAngle, double, 0.0, 180.0);
   vtkGetMacro(MaximumPredictionAngle, double);
   ///@}
@@ -313,7 +320,7 @@ protected:
   bool CertifyLocal = true;
   bool RetraverseLostHits = true;
   bool SearchNeighbourDepths = true;
-  int Predictor = SAME_PIXEL;
+  int Predictor = ADAPTIVE;
   double KappaMin = 0.3;
   double KappaMax = 0.4;
   int BrickSize = 8;
@@ -324,7 +331,7 @@ protected:
   int NumberOfThreads = 0;
   int ScalarComponent = 0;
   int CudaBlockSize[2] = { 16, 8 };
-  double MaximumPredictionAngle = 10.0;
+  double MaximumPredictionAngle = 30.0;
   double StillUpdateRate = -1.0;
 
 private:

@@ -60,13 +60,14 @@ BACKGROUND = (0.08, 0.09, 0.12)
 PBVR_MODES = {
     "full": {"PredictionEnabled": 0},
     # The mapper's defaults: kappa 0.3-0.4, alpha 20 as a rolling refresh, kept misses,
-    # certified local traversal, lost hits retraversed, neighbours' depths searched.
+    # certified local traversal, lost hits retraversed, neighbours' depths searched, the
+    # adaptive predictor.
     "predict": {},
     # The paper's algorithm: a full frame every alpha frames, every predicted miss searched
-    # again, local traversal uncertified.
+    # again, local traversal uncertified, each pixel's own value as its prediction.
     "predict-paper": {"RefreshMode": 0, "KeepMisses": 0, "CertifyLocal": 0, "RetraverseLostHits": 0,
                       "SearchNeighbourDepths": 0, "FullRefreshInterval": 10, "KappaMin": 0.1,
-                      "KappaMax": 0.3},
+                      "KappaMax": 0.3, "Predictor": 0},
     # The defaults without certification: faster, with Fig. 5's errors.
     "predict-uncertified": {"CertifyLocal": 0},
     "predict-fine": {"KappaMin": 0.5, "KappaMax": 1.0},
@@ -260,6 +261,7 @@ class Mode:
                 "ms": s.GetFrameTimeMs(), "kind": s.GetFrameKind(), "samples": s.GetSamples(),
                 "none": s.GetPixelsNone(), "full": s.GetPixelsFull(), "sparse": s.GetPixelsSparse(),
                 "local": s.GetPixelsLocal(), "kept_miss": s.GetPixelsKeptMiss(), "motion_px": s.GetMotionRadius(),
+                "reprojected": s.GetReprojected(),
                 "hits": s.GetHits(), "cells": s.GetCells(),
                 "bricks_skipped": s.GetBricksSkipped(), "buffer_bytes": s.GetBufferBytes()})
             self.kind = s.GetFrameKind()
@@ -390,6 +392,7 @@ def summarize_times(mode):
         for x in mode.stats:
             kinds[x["kind"]] = kinds.get(x["kind"], 0) + 1
         out["frame_kinds"] = kinds
+        out["reprojected_frames"] = sum(1 for x in mode.stats if x["reprojected"])
     else:
         out["samples_per_pixel"] = None
     return out

@@ -69,6 +69,20 @@ int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 box
   return bound <= float(cap) ? int(std::ceil(bound)) : -1;
 }
 
+float depthMotionVoxels(const FrameParams& now, glm::ivec3 dims)
+{
+  const FrameParams then = lastFrameParams(now);
+  const glm::vec3 viewNow = viewDirection(now, dims), viewThen = viewDirection(then, dims);
+  const glm::vec3 boxHi(dims - 1);
+  float most = 0.0f;
+  for (int i = 0; i < 27; ++i)
+  {
+    const glm::vec3 p(0.5f * float(i % 3) * boxHi.x, 0.5f * float((i / 3) % 3) * boxHi.y, 0.5f * float(i / 9) * boxHi.z);
+    most = std::max(most, std::fabs(depthAlongRays(now.camera, viewNow, p) - depthAlongRays(then.camera, viewThen, p)));
+  }
+  return most;
+}
+
 void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int height, glm::ivec2& lo, glm::ivec2& hi)
 {
   lo = glm::ivec2(0);
@@ -182,7 +196,7 @@ Status validate(const FrameRequest& r)
     !std::isfinite(s.kappaMax) || s.brickSize < 1 || s.refinementIterations < 0 || s.refinementIterations > 30 ||
     (s.normalOrder != 2 && s.normalOrder != 4) || !(s.silhouetteVoxels >= 0.0f) ||
     (s.refreshMode != RefreshMode::Periodic && s.refreshMode != RefreshMode::Rolling) ||
-    (s.predictor != Predictor::SamePixel && s.predictor != Predictor::Reprojection) || r.shading.lightCount < 0 ||
+    (s.predictor != Predictor::SamePixel && s.predictor != Predictor::Reprojection && s.predictor != Predictor::Adaptive) || r.shading.lightCount < 0 ||
     r.shading.lightCount > kMaxLights || !std::isfinite(r.isovalue))
     return Status::InvalidSettings;
   return Status::Ok;
@@ -238,11 +252,17 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   params.opaqueDepth = r.opaqueDepth;
   params.hasPreviousCamera = hadCamera;
   params.previousCamera = lastCamera;
+  const Predictor predictor = r.settings.predictor;
+  params.reproject = !plan.fullFrame && hadCamera &&
+    (predictor == Predictor::Reprojection ||
+      (predictor == Predictor::Adaptive &&
+        depthMotionVoxels(params, r.volume.dims) > kAdaptiveReprojectionSteps * r.settings.largestStep()));
 
   stats.kind = plan.kind;
   stats.invalidation = plan.invalidation;
   stats.frameIndex = view.prediction.frameIndex();
   stats.motionRadius = params.motionRadius;
+  stats.reprojected = params.reproject;
   stats.bufferBytes = view.prediction.bytes() + view.rgba.size() + view.depth.size() * sizeof(float) +
     view.traversal.size() + view.reprojected.size() * sizeof(float) + bricks.bytes();
   return Status::Ok;
@@ -264,7 +284,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   FrameBuffers out;
   out.predictionIn = view.prediction.read();
   out.predictionOut = view.prediction.write();
-  if (reprojects(params))
+  if (params.reproject)
   {
     try
     {

@@ -446,7 +446,7 @@ struct CudaRenderer::Impl
     const dim3 threads{ unsigned(bw), unsigned(bh) };
     const dim3 blocks{ unsigned((r.width + bw - 1) / bw), unsigned((r.height + bh - 1) / bh) };
     cudaEventRecord(start, stream);
-    if (reprojects(params))
+    if (params.reproject)
     {
       static_assert(kReprojectionUnwritten == 0xFFFFFFFFu, "the memset below writes it byte by byte");
       if (!dv.reprojected.reserve(n * sizeof(float), check) ||

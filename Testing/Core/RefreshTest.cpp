@@ -540,3 +540,51 @@ TEST(Refresh, ReprojectionPredictsTheTurnedViewBetterThanThePixelsOwnValue)
     EXPECT_LT(differ, 20) << "parallel " << parallel;
   }
 }
+
+// Predictor::Adaptive reprojects exactly the frames whose box moved by more than
+// kAdaptiveReprojectionSteps steps in depth (depthMotionVoxels), and each of its frames is
+// to the bit the one that predictor would have drawn from the same buffer: small turns
+// keep each pixel's own value, large ones are reprojected, for both projections.
+TEST(Refresh, AdaptivePredictorReprojectsTheFramesWhoseBoxMovedFarInDepth)
+{
+  const OffCentreScene s;
+  for (bool parallel : { false, true })
+  {
+    CpuRenderer cpu(1);
+    VolumeBricks bricks;
+    View view;
+    FrameStatistics st;
+    int reprojected = 0, own = 0;
+    double degrees = 0.0;
+    for (double turn : { 0.0, 0.5, 0.5, 6.0, 6.0, 0.25, 8.0, 0.5 })
+    {
+      degrees += turn;
+      FrameRequest r = s.request(degrees, 96, parallel);
+      r.settings.kappaMin = r.settings.kappaMax = 1.0f; // steps of a voxel: the threshold is 1.5 voxels
+      r.settings.predictor = Predictor::Adaptive;
+      View probe = view;
+      FrameParams p;
+      ASSERT_EQ(prepareFrame(r, bricks, probe, p, st), Status::Ok);
+      const bool expect =
+        !p.fullFrame && p.hasPreviousCamera && depthMotionVoxels(p, s.dims) > kAdaptiveReprojectionSteps * 1.0f;
+      View asOwn = view, asReprojected = view;
+      FrameRequest ro = r, rr = r;
+      ro.settings.predictor = Predictor::SamePixel;
+      rr.settings.predictor = Predictor::Reprojection;
+      ASSERT_EQ(cpu.render(ro, bricks, asOwn, st), Status::Ok);
+      ASSERT_EQ(cpu.render(rr, bricks, asReprojected, st), Status::Ok);
+      ASSERT_EQ(cpu.render(r, bricks, view, st), Status::Ok);
+      EXPECT_EQ(st.reprojected, expect) << degrees;
+      const View& want = expect ? asReprojected : asOwn;
+      EXPECT_EQ(view.rgba, want.rgba) << degrees;
+      EXPECT_EQ(view.depth, want.depth) << degrees;
+      EXPECT_EQ(view.traversal, want.traversal) << degrees;
+      reprojected += expect;
+      own += !expect && st.kind == FrameKind::Predicted;
+    }
+    // The turns above hold both kinds of frame (half a degree moves this box's points by
+    // 0.2-0.3 voxel in depth, six degrees by 2.6-3.3).
+    EXPECT_GE(reprojected, 2) << "parallel " << parallel;
+    EXPECT_GE(own, 3) << "parallel " << parallel;
+  }
+}

@@ -40,7 +40,7 @@ int TestPredictionBufferPredictionImage(int argc, char* argv[])
   renderer->ResetCamera();
   renderer->GetActiveCamera()->Elevation(20);
   renderer->GetActiveCamera()->OrthogonalizeViewUp();
-  // Turns of 3 degrees, within MaximumPredictionAngle (10); frames 2 to 5 are predicted
+  // Turns of 3 degrees, within MaximumPredictionAngle (30); frames 2 to 5 are predicted
   // (FullRefreshInterval is 10).
   for (int frame = 0; frame < 5; ++frame)
   {

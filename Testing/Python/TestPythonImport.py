@@ -35,8 +35,8 @@ class TestPythonImport(unittest.TestCase):
             (m.GetPredictionEnabled(), m.GetFullRefreshInterval(), m.GetKappaMin(), m.GetKappaMax(),
              m.GetBrickSize(), m.GetRefinementIterations(), m.GetNormalOrder(), m.GetIntersectionMode(),
              m.GetBackend(), m.GetNumberOfThreads(), m.GetMaximumPredictionAngle(), m.GetRetraverseLostHits(),
-             m.GetSearchNeighbourDepths()),
-            (True, 20, 0.3, 0.4, 8, 3, 2, Mapper.LINEAR, Mapper.AUTO, 0, 10.0, True, True))
+             m.GetSearchNeighbourDepths(), m.GetPredictor()),
+            (True, 20, 0.3, 0.4, 8, 3, 2, Mapper.LINEAR, Mapper.AUTO, 0, 30.0, True, True, Mapper.ADAPTIVE))
 
     def test_minimum_samples_per_hit(self):
         # A bracket's 2 ends, the bisections and the gradient's 6 (order 2) or 12 (order 4).

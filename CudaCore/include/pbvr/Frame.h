@@ -72,8 +72,9 @@ struct TraversalSettings
   /// refresh or by chance, is not stepped over, and spreads from pixel to pixel.
   bool searchNeighbourDepths = true;
   /// The starting t of a predicted pixel: its own last value, or the nearest of the last
-  /// frame's hit points that project into it in this frame's view.
-  Predictor predictor = Predictor::SamePixel;
+  /// frame's hit points that project into it in this frame's view, or (Adaptive) the first
+  /// while the camera moves little and the second when it moves more.
+  Predictor predictor = Predictor::Adaptive;
 };
 
 /// The fewest samples a hit costs with these settings: the two ends of its bracket, the
@@ -142,6 +143,7 @@ struct FrameParams
   glm::ivec2 boxLo{ 0 }, boxHi{ 1 << 30 };
   const float* opaqueDepth = nullptr;  ///< window depth of opaque geometry per pixel, or null
   bool hasPreviousCamera = false;      ///< the last frame's camera, for Predictor::Reprojection
+  bool reproject = false;              ///< this frame's prediction is reprojected (prepareFrame decides)
   Camera previousCamera;               ///< (see lastFrameParams)
 };
 
@@ -247,19 +249,20 @@ inline glm::vec3 viewDirection(FrameParams p, glm::ivec3 dims)
   return makePixelRay(p, dims, p.width / 2, p.height / 2).ray.dir;
 }
 
-/// Whether a frame's prediction is reprojected from the last frame's view before use.
-inline bool reprojects(const FrameParams& p)
+/// The t at which the rays of camera `c` reach point p: its distance from the eye, or for
+/// parallel rays, which start on the camera plane through the eye, its depth along the
+/// view direction `viewDir`.
+PBVR_HOSTDEV inline float depthAlongRays(const Camera& c, glm::vec3 viewDir, glm::vec3 p)
 {
-  return !p.fullFrame && p.hasPreviousCamera && p.settings.predictor == Predictor::Reprojection;
+  return c.parallel ? glm::dot(p - c.eye, viewDir) : glm::length(p - c.eye);
 }
 
 /// Predictor::Reprojection for pixel (x, y) of the last frame, whose value was `t`: the
 /// index of the pixel of this frame that its hit point lands on, and the point's t along
 /// that pixel's ray as float bits. A t >= 0 orders as its bits do, so the nearest of the
 /// points landing on a pixel is an atomic minimum of the bits, in any order of threads.
-/// `viewDir` is the view direction: for parallel rays, which start on the camera plane
-/// through the eye, t is the depth along it. False for a miss, and for a point that lands
-/// off the screen or behind the eye.
+/// `viewDir` is this frame's view direction (depthAlongRays). False for a miss, and for a
+/// point that lands off the screen or behind the eye.
 PBVR_HOSTDEV inline bool reprojectHit(const FrameParams& now, const FrameParams& then,
   glm::vec3 viewDir, int x, int y, float t, size_t& slot, uint32_t& bits)
 {
@@ -272,7 +275,7 @@ PBVR_HOSTDEV inline bool reprojectHit(const FrameParams& now, const FrameParams&
   const glm::vec2 q = clipToPixel(c, now.width, now.height);
   if (!(q.x >= 0.0f && q.x < float(now.width) && q.y >= 0.0f && q.y < float(now.height)))
     return false;
-  const float tn = now.camera.parallel ? glm::dot(p - now.camera.eye, viewDir) : glm::length(p - now.camera.eye);
+  const float tn = depthAlongRays(now.camera, viewDir, p);
   if (!(tn >= 0.0f))
     return false;
   slot = size_t(int(q.y)) * size_t(now.width) + size_t(int(q.x));

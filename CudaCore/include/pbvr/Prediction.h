@@ -42,9 +42,22 @@ enum class RefreshMode : uint8_t
 /// Where a predicted frame's per-pixel starting t comes from.
 enum class Predictor : uint8_t
 {
-  SamePixel,   ///< the paper: the pixel's own value from the last frame
-  Reprojection ///< the last frame's hit points projected into this frame's view (Klein et al. 2005)
+  SamePixel,    ///< the paper: the pixel's own value from the last frame
+  Reprojection, ///< the last frame's hit points projected into this frame's view (Klein et al. 2005)
+  /// Reprojection on frames whose camera moved a point of the box by more than
+  /// kAdaptiveReprojectionSteps steps in depth, the pixel's own value on the others
+  Adaptive
 };
+
+/// Predictor::Adaptive reprojects a frame where some point of the box moved by more than
+/// this many of the largest steps (1/kappaMin) in depth since the last frame. Surfaces
+/// that recede by more than a step are no longer bracketed where the pixel last found
+/// them; their hits are lost and fully traversed, and reprojection, which moves each t
+/// with its surface, pays for its pass. Set between the measured cases (performance.md,
+/// the seventh pass): at 1 degree a frame engine's box moves 3.4 voxels (1 step) and the
+/// pixel's own value is 2-5 % faster; at 5 degrees headsq's moves 5.7 (1.7 steps) and
+/// reprojection has 4.7x fewer mismatched pixels for 2.5 % more time.
+constexpr float kAdaptiveReprojectionSteps = 1.5f;
 
 enum class TraversalKind : uint8_t
 {

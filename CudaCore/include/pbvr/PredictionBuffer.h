@@ -58,7 +58,7 @@ class PredictionBuffer
 public:
   /// Largest change of view direction between two frames that the prediction is
   /// trusted across; beyond it the buffer is invalidated (reason CameraJump).
-  float maxPredictionAngleDeg = 10.0f;
+  float maxPredictionAngleDeg = 30.0f;
 
   /// Plans the next frame: resizes and invalidates as the key demands, then chooses a
   /// full or predicted frame. `still` forces a full frame (the interactor's still render).

@@ -44,6 +44,7 @@ struct FrameStatistics
   InvalidationReason invalidation = InvalidationReason::None;
   uint64_t frameIndex = 0;
   int motionRadius = -1;      ///< the screen-motion bound the predicted pixels used, pixels; -1 none
+  bool reprojected = false;   ///< the prediction was reprojected into this frame's view
   size_t bufferBytes = 0;     ///< prediction buffer (and reprojection) + output images + bricks
 };
 
@@ -121,6 +122,10 @@ Status prepareFrame(const FrameRequest& request, VolumeBricks& bricks, View& vie
 /// bound exceeds `cap`.
 int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 boxHi, int width, int height, int cap = 32);
 
+/// The largest change, in voxels, of the t at which the rays reach a point of the box
+/// (its corners, face centres and centre) from the last frame's camera to this frame's
+/// (depthAlongRays): what decides Predictor::Adaptive. `now` must have a previous camera.
+float depthMotionVoxels(const FrameParams& now, glm::ivec3 dims);
 /// The pixels that can see the box [0, boxHi]: the bounding rectangle of its corners'
 /// projections, widened by two pixels for rounding, into lo and hi (inclusive). Leaves
 /// the whole screen when a corner is not in front of the camera.

@@ -175,15 +175,18 @@
                          label="Predictor"
                          command="SetPredictor"
                          number_of_elements="1"
-                         default_values="0">
+                         default_values="2">
         <EnumerationDomain name="enum">
           <Entry value="0" text="Same Pixel" />
           <Entry value="1" text="Reprojection" />
+          <Entry value="2" text="Adaptive" />
         </EnumerationDomain>
         <Documentation>
-          Where a pixel's search starts. Same Pixel (default): its own last hit.
-          Reprojection: the last frame's hits moved to where they now project; fewer
-          mismatched pixels, a few per cent slower.
+          Where a pixel's search starts. Same Pixel: its own last hit. Reprojection: the
+          last frame's hits moved to where they now project; far fewer mismatched pixels
+          when the view turns a few degrees a frame, a few per cent slower when it turns
+          less. Adaptive (default): Reprojection on the frames on which the volume moved
+          by more than one and a half steps in depth, Same Pixel on the others.
         </Documentation>
       </IntVectorProperty>
 
