@@ -196,8 +196,9 @@ Status validate(const FrameRequest& r)
     !std::isfinite(s.kappaMax) || s.brickSize < 1 || s.refinementIterations < 0 || s.refinementIterations > 30 ||
     (s.normalOrder != 2 && s.normalOrder != 4) || !(s.silhouetteVoxels >= 0.0f) ||
     (s.refreshMode != RefreshMode::Periodic && s.refreshMode != RefreshMode::Rolling) ||
-    (s.predictor != Predictor::SamePixel && s.predictor != Predictor::Reprojection && s.predictor != Predictor::Adaptive) || r.shading.lightCount < 0 ||
-    r.shading.lightCount > kMaxLights || !std::isfinite(r.isovalue))
+    (s.predictor != Predictor::SamePixel && s.predictor != Predictor::Reprojection &&
+      s.predictor != Predictor::Adaptive) ||
+    r.shading.lightCount < 0 || r.shading.lightCount > kMaxLights || !std::isfinite(r.isovalue))
     return Status::InvalidSettings;
   return Status::Ok;
 }

@@ -167,6 +167,8 @@ int TestPredictionBufferBackend(int, char*[])
     cudaScene.Window->Render();
     Check(errors->Count == 2, "every frame that asks for CUDA without a device is an error");
     Check(cudaScene.Mapper->GetLastFrameStatistics()->GetPredicted(), "the fallback frames keep the prediction");
+    Check(!cudaScene.Mapper->GetLastFrameStatistics()->GetReprojected(),
+      "at 1 degree a frame the adaptive predictor keeps each pixel's own value");
   }
 
   // The reprojection predictor on each backend: a full frame, then three predicted ones
@@ -178,7 +180,9 @@ int TestPredictionBufferBackend(int, char*[])
   cpuReproj.Mapper->SetBackendToCPU();
   cpuReproj.Mapper->SetPredictor(vtkPredictionBufferVolumeMapper::REPROJECTION);
   const std::vector<float> zCpuReproj = RenderTurned(cpuReproj, image, 3);
-  Check(cpuReproj.Mapper->GetLastFrameStatistics()->GetPredicted(), "the CPU's reprojection frames are predicted");
+  Check(cpuReproj.Mapper->GetLastFrameStatistics()->GetPredicted() &&
+      cpuReproj.Mapper->GetLastFrameStatistics()->GetReprojected(),
+    "the CPU's reprojection frames are predicted and reprojected");
   for (int backend : { vtkPredictionBufferVolumeMapper::AUTO, vtkPredictionBufferVolumeMapper::CUDA })
   {
     const std::string name = backend == vtkPredictionBufferVolumeMapper::AUTO ? "AUTO" : "CUDA";
@@ -190,7 +194,7 @@ int TestPredictionBufferBackend(int, char*[])
     const std::vector<float> zReproj = RenderTurned(reproj, image, 3);
     st = reproj.Mapper->GetLastFrameStatistics();
     const int wantErrors = backend == vtkPredictionBufferVolumeMapper::CUDA && !device ? 4 : 0;
-    Check(std::string(st->GetBackend()) == (device ? "cuda" : "cpu") && st->GetPredicted() &&
+    Check(std::string(st->GetBackend()) == (device ? "cuda" : "cpu") && st->GetPredicted() && st->GetReprojected() &&
         reprojErrors->Count == wantErrors,
       "reprojection, " + name + ": backend " + st->GetBackend() + " (" + st->GetBackendReason() + "), errors " +
         std::to_string(reprojErrors->Count));
