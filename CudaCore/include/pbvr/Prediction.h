@@ -54,9 +54,10 @@ enum class Predictor : uint8_t
 /// that recede by more than a step are no longer bracketed where the pixel last found
 /// them; their hits are lost and fully traversed, and reprojection, which moves each t
 /// with its surface, pays for its pass. Set between the measured cases (performance.md,
-/// the seventh pass): at 1 degree a frame engine's box moves 3.4 voxels (1 step) and the
-/// pixel's own value is 2-5 % faster; at 5 degrees headsq's moves 5.7 (1.7 steps) and
-/// reprojection has 4.7x fewer mismatched pixels for 2.5 % more time.
+/// the seventh pass): at 1 degree a frame engine's box moves up to about 3.4 voxels
+/// (1 step) and the pixel's own value is 2-5 % faster; at 5 degrees headsq's moves up to
+/// about 5.6 (1.7 steps) and reprojection has 4.7x fewer mismatched pixels for 2.8 % more
+/// time.
 constexpr float kAdaptiveReprojectionSteps = 1.5f;
 
 enum class TraversalKind : uint8_t
