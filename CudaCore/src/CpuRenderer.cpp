@@ -33,6 +33,13 @@ bool finiteMatrix(const glm::mat4& m)
   return true;
 }
 
+/// Point i (0..26) of the box [0, boxHi]: its corners, edge and face centres and centre,
+/// where the motion bounds look for the largest move.
+glm::vec3 boxPoint(int i, glm::vec3 boxHi)
+{
+  return 0.5f * glm::vec3(float(i % 3), float((i / 3) % 3), float(i / 9)) * boxHi;
+}
+
 } // namespace
 
 void blankView(const FrameRequest& r, View& view)
@@ -59,7 +66,7 @@ int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 box
   float most = 0.0f;
   for (int i = 0; i < 27; ++i)
   {
-    const glm::vec4 p(0.5f * float(i % 3) * boxHi.x, 0.5f * float((i / 3) % 3) * boxHi.y, 0.5f * float(i / 9) * boxHi.z, 1.0f);
+    const glm::vec4 p(boxPoint(i, boxHi), 1.0f);
     const glm::vec4 a = from * p, b = to * p;
     if (!(a.w > 0.0f) || !(b.w > 0.0f))
       return -1;
@@ -72,12 +79,11 @@ int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 box
 float depthMotionVoxels(const FrameParams& now, glm::ivec3 dims)
 {
   const FrameParams then = lastFrameParams(now);
-  const glm::vec3 viewNow = viewDirection(now, dims), viewThen = viewDirection(then, dims);
-  const glm::vec3 boxHi(dims - 1);
+  const glm::vec3 viewNow = viewDirection(now), viewThen = viewDirection(then);
   float most = 0.0f;
   for (int i = 0; i < 27; ++i)
   {
-    const glm::vec3 p(0.5f * float(i % 3) * boxHi.x, 0.5f * float((i / 3) % 3) * boxHi.y, 0.5f * float(i / 9) * boxHi.z);
+    const glm::vec3 p = boxPoint(i, glm::vec3(dims - 1));
     most = std::max(most, std::fabs(depthAlongRays(now.camera, viewNow, p) - depthAlongRays(then.camera, viewThen, p)));
   }
   return most;
@@ -149,12 +155,12 @@ double sampleCostNs(const VolumeDesc& desc, int hits)
   });
 }
 
-void reproject(const FrameParams& now, glm::ivec3 dims, const float* in, float* out)
+void reproject(const FrameParams& now, const float* in, float* out)
 {
   const int w = now.width, h = now.height;
   const size_t n = size_t(w) * size_t(h);
   const FrameParams then = lastFrameParams(now);
-  const glm::vec3 viewDir = viewDirection(now, dims);
+  const glm::vec3 viewDir = viewDirection(now);
   // Pass 1 scatters the hits, keeping the nearest that lands on each pixel.
   auto* bits = reinterpret_cast<uint32_t*>(out);
   std::fill(bits, bits + n, kReprojectionUnwritten);
@@ -298,7 +304,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
       return Status::OutOfMemory;
     }
     auto pass = [&] {
-      reproject(params, r.volume.dims, out.predictionIn, view.reprojected.data());
+      reproject(params, out.predictionIn, view.reprojected.data());
     };
     if (threads_ > 0)
       tbb::task_arena(threads_).execute(pass);

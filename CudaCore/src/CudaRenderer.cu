@@ -453,7 +453,7 @@ struct CudaRenderer::Impl
         !check(cudaMemsetAsync(dv.reprojected.ptr, 0xFF, n * sizeof(float), stream), "cudaMemset")) // unwritten
         return check.status;
       reprojectScatterKernel<<<blocks, threads, 0, stream>>>(params, lastFrameParams(params),
-        viewDirection(params, r.volume.dims), out.predictionIn, dv.reprojected.as<unsigned int>());
+        viewDirection(params), out.predictionIn, dv.reprojected.as<unsigned int>());
       reprojectFillKernel<<<unsigned((n + 255) / 256), 256, 0, stream>>>(
         n, out.predictionIn, dv.reprojected.as<float>());
       out.predictionIn = dv.reprojected.as<float>();

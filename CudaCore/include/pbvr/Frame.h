@@ -243,10 +243,9 @@ inline FrameParams lastFrameParams(const FrameParams& now)
 }
 
 /// The direction of the centre pixel's ray; with parallel projection, every ray's.
-inline glm::vec3 viewDirection(FrameParams p, glm::ivec3 dims)
+inline glm::vec3 viewDirection(const FrameParams& p)
 {
-  p.opaqueDepth = nullptr; // the direction does not depend on it (and it may be a device pointer)
-  return makePixelRay(p, dims, p.width / 2, p.height / 2).ray.dir;
+  return viewRay(p, p.width / 2, p.height / 2).ray.dir;
 }
 
 /// The t at which the rays of camera `c` reach point p: its distance from the eye, or for

@@ -116,15 +116,17 @@ Status prepareFrame(const FrameRequest& request, VolumeBricks& bricks, View& vie
 
 /// A bound, in pixels, on how far any point of the box [0, boxHi] moved on a width x
 /// height screen from camera `from` to camera `to`: the largest move of the box's corners,
-/// face centres and centre, times 1.25, plus one pixel. A projective map moves interior
-/// points less than the extreme ones in every ordinary view; the margin covers the rest.
+/// edge and face centres and centre, times 1.25, plus one pixel. A projective map moves
+/// interior points less than the extreme ones in every ordinary view; the margin covers
+/// the rest.
 /// -1 when a point is behind either camera (the bound would be meaningless) or the
 /// bound exceeds `cap`.
 int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 boxHi, int width, int height, int cap = 32);
 
-/// The largest change, in voxels, of the t at which the rays reach a point of the box
-/// (its corners, face centres and centre) from the last frame's camera to this frame's
-/// (depthAlongRays): what decides Predictor::Adaptive. `now` must have a previous camera.
+/// The largest change, in voxels, of the t at which the rays reach a point of the box (its
+/// corners, edge and face centres and centre) from the last frame's camera to this
+/// frame's (depthAlongRays): what decides Predictor::Adaptive. `now` must have a previous
+/// camera.
 float depthMotionVoxels(const FrameParams& now, glm::ivec3 dims);
 /// The pixels that can see the box [0, boxHi]: the bounding rectangle of its corners'
 /// projections, widened by two pixels for rounding, into lo and hi (inclusive). Leaves
@@ -140,7 +142,7 @@ double sampleCostNs(const VolumeDesc& vol, int hits);
 /// from `now.previousCamera`) with every hit moved to the pixel its point projects to in
 /// `now`'s view and given its t along that pixel's ray (reprojectHit); where several land
 /// on one pixel the nearest wins. Pixels no hit lands on keep their own last value.
-void reproject(const FrameParams& now, glm::ivec3 dims, const float* in, float* out);
+void reproject(const FrameParams& now, const float* in, float* out);
 
 /// Validation alone (also used by callers that want the message before rendering).
 Status validate(const FrameRequest& request);
