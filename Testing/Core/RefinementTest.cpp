@@ -353,4 +353,46 @@ TEST(Refinement, FirstCubicRootSpecialCases)
   });
 }
 
+// cubicCannotReachZero, Exact mode's test that skips a cell's cubic: over random cells
+// and segments whose ends lie on one side of the isovalue, the field sampled densely in
+// double along the segment never reaches the isovalue where the test says it cannot; and
+// the test does say so for most of the segments that stay on one side (what it saves).
+TEST(Refinement, CubicRejectionNeverSkipsACrossing)
+{
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  int sameSide = 0, bent = 0, rejected = 0, stayed = 0;
+  for (int i = 0; i < 40000; ++i)
+  {
+    float c[8];
+    double e[8];
+    const double scale = i % 2 ? 1.0 : 1000.0; // magnitudes of float and int16 data
+    for (int j = 0; j < 8; ++j)
+      e[j] = c[j] = float(scale * (2.0 * U(rng) - 1.0));
+    const float iso = float(scale * (U(rng) - 0.5));
+    const glm::vec3 a(U(rng), U(rng), U(rng)), b(U(rng), U(rng), U(rng));
+    const float g0 = trilinear(c, a) - iso, g3 = trilinear(c, a + (b - a)) - iso;
+    if (!(g0 * g3 > 0.0f))
+      continue;
+    ++sameSide;
+    bool crosses = false;
+    for (int k = 1; k < 2000 && !crosses; ++k)
+    {
+      const glm::dvec3 p = glm::dvec3(a) + (k / 2000.0) * (glm::dvec3(b) - glm::dvec3(a));
+      // The interpolant in double, from its corners (trilinear's float weights are fine).
+      crosses = (trilinear(e, glm::vec3(p)) - double(iso)) * double(g0) <= 0.0;
+    }
+    const bool skip = cubicCannotReachZero(c, b - a, g0, g3, iso);
+    bent += crosses;
+    stayed += !crosses;
+    rejected += skip;
+    ASSERT_FALSE(skip && crosses) << "case " << i;
+  }
+  std::printf("[ figures  ] %d segments with both ends on one side: %d cross the isovalue inside, %d do not, "
+              "%d of those skipped (%.0f %%)\n",
+    sameSide, bent, stayed, rejected, 100.0 * rejected / std::max(stayed, 1));
+  EXPECT_GT(bent, 100);
+  EXPECT_GT(rejected, stayed / 2);
+}
+
 } // namespace pbvr::test

@@ -152,10 +152,19 @@ PBVR_HOSTDEV inline float firstCubicRoot(const Real g[4])
     Real b = u[i], fb = i == nu - 1 ? g[3] : eval(b);
     if (containsIso(fa, fb, Real(0)))
     {
-      // Monotone piece with a sign change: bisect to float resolution of a cell.
-      for (int k = 0; k < 24; ++k)
+      // Monotone piece with a sign change: Newton's method on the cubic from the chord's
+      // root, kept inside the bracket (a step that would leave it or not halve it is a
+      // bisection instead). Near a simple root it converges in 3-5 evaluations where 24
+      // bisections took 24; a flat (multiple) root falls back to bisection.
+      if (fa == Real(0) || fb == Real(0))
+        return fa == Real(0) ? float(a) : float(b);
+      auto slope = [&](Real v) { return (Real(3) * A * v + Real(2) * B) * v + C; };
+      Real m = a + (b - a) * (fa / (fa - fb));
+      for (int k = 0; k < 24 && m > a && m < b; ++k)
       {
-        const Real m = Real(0.5) * (a + b), fm = eval(m);
+        const Real fm = eval(m);
+        if (fm == Real(0))
+          break;
         if (containsIso(fa, fm, Real(0)))
         {
           b = m;
@@ -166,13 +175,45 @@ PBVR_HOSTDEV inline float firstCubicRoot(const Real g[4])
           a = m;
           fa = fm;
         }
+        const Real step = fm / slope(m);
+        const Real next = m - step;
+        const bool newton = next > a && next < b && fabs(step) < Real(0.5) * (b - a);
+        if (newton && fabs(step) <= Real(1e-7))
+          return float(next);
+        m = newton ? next : Real(0.5) * (a + b);
       }
-      return linearRoot(float(a), float(b), fa, fb);
+      return m > a && m < b ? float(m) : linearRoot(float(a), float(b), fa, fb);
     }
     a = b;
     fa = fb;
   }
   return -1.0f;
+}
+
+/// Whether the trilinear field of a cell with corners `c` stays on one side of the
+/// isovalue along a segment from cell-local point a to a + d, given its values minus iso
+/// at the ends, g0 and g3, of one strict sign. The field along the segment is a cubic g(u)
+/// whose second derivative is 2 (dx dy fxy + dx dz fxz + dy dz fyz): the trilinear field
+/// has no pure second derivatives, and each mixed one is linear across the cell, so its
+/// largest magnitude is at one of the cell's two faces. g therefore lies within
+/// max|g''| / 8 of the chord from g0 to g3. A conservative test: where it fails the
+/// cubic is solved. The margin covers the rounding of the cubic's own evaluation, so the
+/// test rejects no cell that the solve would have found a root in.
+template <class Real>
+PBVR_HOSTDEV inline bool cubicCannotReachZero(const Real c[8], glm::vec3 d, Real g0, Real g3, Real iso)
+{
+  // (A NaN corner: the solve finds no root in such a cell either, whatever this says.)
+  auto larger = [](Real a, Real b) { return a > b ? a : b; };
+  const Real mxy = larger(fabs(c[0] - c[1] - c[2] + c[3]), fabs(c[4] - c[5] - c[6] + c[7]));
+  const Real mxz = larger(fabs(c[0] - c[1] - c[4] + c[5]), fabs(c[2] - c[3] - c[6] + c[7]));
+  const Real myz = larger(fabs(c[0] - c[2] - c[4] + c[6]), fabs(c[1] - c[3] - c[5] + c[7]));
+  const Real bend = Real(0.25) * (fabs(Real(d.x) * Real(d.y)) * mxy + fabs(Real(d.x) * Real(d.z)) * mxz +
+                                   fabs(Real(d.y) * Real(d.z)) * myz);
+  Real scale = fabs(iso);
+  for (int i = 0; i < 8; ++i)
+    scale = larger(fabs(c[i]), scale);
+  const Real reach = bend + Real(1e-4) * scale;
+  return fabs(g0) > reach && fabs(g3) > reach;
 }
 
 /// Solves for the surface inside one cell crossed on [tIn, tOut], given the cell's raw
@@ -190,12 +231,19 @@ PBVR_HOSTDEV inline float solveInCell(const Real c[8], glm::vec3 cellOrigin, con
   if (mode == IntersectionMode::Exact)
   {
     Real g[4];
-    for (int k = 0; k < 4; ++k)
-      g[k] = trilinear(c, a + (float(k) / 3.0f) * (b - a)) - iso;
+    auto at = [&](int k) { return trilinear(c, a + (float(k) / 3.0f) * (b - a)) - iso; };
+    g[0] = at(0);
+    g[3] = at(3);
     if (fExit)
       *fExit = g[3];
     if (fPrevExit && containsIso(*fPrevExit, g[0], Real(0)))
       return tIn;
+    // Most cells whose corners straddle the isovalue are not crossed by the ray: both
+    // ends on one side, and the cubic cannot bend back to the isovalue between them.
+    if (!containsIso(g[0], g[3], Real(0)) && cubicCannotReachZero(c, b - a, g[0], g[3], iso))
+      return -1.0f;
+    g[1] = at(1);
+    g[2] = at(2);
     const float u = firstCubicRoot(g);
     return u < 0.0f ? -1.0f : tIn + u * (tOut - tIn);
   }
