@@ -205,7 +205,8 @@ public:
   ///@}
 
   ///@{
-  /// How full traversal solves the hit inside a cell (default LINEAR).
+  /// How full traversal solves the hit inside a cell (default EXACT: the trilinear
+  /// field's first crossing, which the sampled walks of predicted frames also see).
   vtkSetClampMacro(IntersectionMode, int, LINEAR, EXACT);
   vtkGetMacro(IntersectionMode, int);
   void SetIntersectionModeToLinear() { this->SetIntersectionMode(LINEAR); }
@@ -326,7 +327,7 @@ protected:
   int BrickSize = 8;
   int RefinementIterations = 3;
   int NormalOrder = 2;
-  int IntersectionMode = LINEAR;
+  int IntersectionMode = EXACT;
   int Backend = AUTO;
   int NumberOfThreads = 0;
   int ScalarComponent = 0;

@@ -64,10 +64,11 @@ PBVR_MODES = {
     # adaptive predictor.
     "predict": {},
     # The paper's algorithm: a full frame every alpha frames, every predicted miss searched
-    # again, local traversal uncertified, each pixel's own value as its prediction.
+    # again, local traversal uncertified, each pixel's own value as its prediction, and the
+    # linear solve of Appendix A.1 in full traversal's cells.
     "predict-paper": {"RefreshMode": 0, "KeepMisses": 0, "CertifyLocal": 0, "RetraverseLostHits": 0,
                       "SearchNeighbourDepths": 0, "FullRefreshInterval": 10, "KappaMin": 0.1,
-                      "KappaMax": 0.3, "Predictor": 0},
+                      "KappaMax": 0.3, "Predictor": 0, "IntersectionMode": 0},
     # The defaults without certification: faster, with Fig. 5's errors.
     "predict-uncertified": {"CertifyLocal": 0},
     "predict-fine": {"KappaMin": 0.5, "KappaMax": 1.0},

@@ -10,7 +10,7 @@ its own; results go to OUT/data/*.json, then the plots (OUT/*.png) and the table
   headline  engine (iso 70) and headsq (iso 500) at 512², 1°/frame, 90 frames, every mode
             and both peers
   knobs     every volume of --data-dir at each suggested isovalue, and the analytic fields:
-            kappa range, alpha, brick size, refinement iterations, normal order, exact
+            kappa range, alpha, brick size, refinement iterations, normal order, linear
             intersection, threads, against full traversal of the same frames (256², 24 frames)
   dtheta    0.25°, 1°, 5°, 20° per frame on headsq, engine and the analytic sphere (384², 20 frames)
   size      256², 512², 1024², 1 and 2 threads, on headsq and engine (10 frames)
@@ -37,7 +37,7 @@ def plot_frame_times(ax, r, title):
     bench.plot_frame_times(ax, r, title)
 
 # name: mapper settings on top of predict's defaults (kappa 0.3-0.4, alpha 20, brick 8,
-# refinement 3, normal order 2, linear intersection). Grouped by the knob they turn.
+# refinement 3, normal order 2, exact intersection). Grouped by the knob they turn.
 KNOBS = {
     "kappa": {"k0.05-0.15": "KappaMin=0.05,KappaMax=0.15", "k0.1-0.3": "KappaMin=0.1,KappaMax=0.3",
               "k0.25-0.5": "KappaMin=0.25,KappaMax=0.5",
@@ -49,7 +49,8 @@ KNOBS = {
     "brick": {"b4": "BrickSize=4", "b16": "BrickSize=16", "b32": "BrickSize=32"},
     "refinement": {"r0": "RefinementIterations=0", "r2": "RefinementIterations=2", "r10": "RefinementIterations=10"},
     "normals": {"n4": "NormalOrder=4"},
-    "intersection": {"full-exact": "PredictionEnabled=0,IntersectionMode=1"},
+    # The paper's linear solve (A.1), in predict's full-traversal pixels and in full's.
+    "intersection": {"linear": "IntersectionMode=0", "full-linear": "PredictionEnabled=0,IntersectionMode=0"},
     "threads": {"predict-t1": "NumberOfThreads=1", "full-t1": "PredictionEnabled=0,NumberOfThreads=1"},
 }
 ANALYTIC = ["analytic:sphere:128", "analytic:torus:128", "analytic:marschner_lobb:64"]

@@ -65,7 +65,7 @@ cases = [
     ("BrickSize", 16, mapper.GetBrickSize),
     ("RefinementIterations", 9, mapper.GetRefinementIterations),
     ("NormalOrder", 4, mapper.GetNormalOrder),
-    ("IntersectionMode", 1, mapper.GetIntersectionMode),
+    ("IntersectionMode", 0, mapper.GetIntersectionMode),
     ("Backend", 1, mapper.GetBackend),
 ]
 for name, value, getter in cases:

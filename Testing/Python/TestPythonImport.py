@@ -36,7 +36,7 @@ class TestPythonImport(unittest.TestCase):
              m.GetBrickSize(), m.GetRefinementIterations(), m.GetNormalOrder(), m.GetIntersectionMode(),
              m.GetBackend(), m.GetNumberOfThreads(), m.GetMaximumPredictionAngle(), m.GetRetraverseLostHits(),
              m.GetSearchNeighbourDepths(), m.GetPredictor()),
-            (True, 20, 0.3, 0.4, 8, 3, 2, Mapper.LINEAR, Mapper.AUTO, 0, 30.0, True, True, Mapper.ADAPTIVE))
+            (True, 20, 0.3, 0.4, 8, 3, 2, Mapper.EXACT, Mapper.AUTO, 0, 30.0, True, True, Mapper.ADAPTIVE))
 
     def test_minimum_samples_per_hit(self):
         # A bracket's 2 ends, the bisections and the gradient's 6 (order 2) or 12 (order 4).
@@ -56,7 +56,7 @@ class TestPythonImport(unittest.TestCase):
             ("BrickSize", 16),
             ("RefinementIterations", 9),
             ("NormalOrder", 4),
-            ("IntersectionMode", Mapper.EXACT),
+            ("IntersectionMode", Mapper.LINEAR),
             ("Backend", Mapper.CPU),
             ("NumberOfThreads", 3),
             ("MaximumPredictionAngle", 25.5),
@@ -67,8 +67,8 @@ class TestPythonImport(unittest.TestCase):
             self.assertEqual(getattr(m, "Get" + name)(), value, name)
         m.PredictionEnabledOn()
         self.assertTrue(m.GetPredictionEnabled())
-        m.SetIntersectionModeToLinear()
-        self.assertEqual(m.GetIntersectionMode(), Mapper.LINEAR)
+        m.SetIntersectionModeToExact()
+        self.assertEqual(m.GetIntersectionMode(), Mapper.EXACT)
         m.SetBackendToCUDA()
         self.assertEqual(m.GetBackend(), Mapper.CUDA)
         m.SetBackendToAuto()
@@ -102,12 +102,12 @@ class TestPythonImport(unittest.TestCase):
         m.SetFullRefreshInterval(7)
         m.SetBrickSize(16)
         m.SetNormalOrder(4)
-        m.SetIntersectionModeToExact()
+        m.SetIntersectionModeToLinear()
         m.SetBackendToCPU()
         m.SetMaximumPredictionAngle(25.5)
         text = str(m)
         for line in ["PredictionEnabled: 1", "FullRefreshInterval: 7", "KappaMin: 0.3", "KappaMax: 0.4",
-                     "BrickSize: 16", "RefinementIterations: 3", "NormalOrder: 4", "IntersectionMode: exact",
+                     "BrickSize: 16", "RefinementIterations: 3", "NormalOrder: 4", "IntersectionMode: linear",
                      "Backend: cpu", "NumberOfThreads: 0", "MaximumPredictionAngle: 25.5",
                      "RetraverseLostHits: 1", "SearchNeighbourDepths: 1"]:
             self.assertIn(line, text)

@@ -39,7 +39,13 @@ struct TraversalSettings
   /// the analytic fields, and 5 % faster (performance.md).
   int refinementIterations = 3;
   int normalOrder = 2;          ///< 2 or 4: O(h^2) or O(h^4) central differences
-  IntersectionMode intersectionMode = IntersectionMode::Linear;
+  /// How full traversal solves a hit in a cell. Exact: sparse and local walks sample the
+  /// trilinear field, so they see the crossings inside a cell that Linear, which looks
+  /// only at a cell's entry and exit, does not: with Linear as the reference, most of
+  /// headsq-1150's predicted pixels off by more than half a voxel were the prediction's
+  /// nearer (true) crossing. Exact costs full traversal 5-9 % and a predicted frame about
+  /// 1 % (performance.md, the eighth pass).
+  IntersectionMode intersectionMode = IntersectionMode::Exact;
   /// Sparse traversal for every ray that needs a search (no full traversal, no local):
   /// the benchmark's "sparse-only" mode, the paper's fast but lossy baseline.
   bool sparseOnly = false;

@@ -271,15 +271,16 @@
                          label="Intersection Mode"
                          command="SetIntersectionMode"
                          number_of_elements="1"
-                         default_values="0">
+                         default_values="1">
         <EnumerationDomain name="enum">
           <Entry text="Linear" value="0" />
           <Entry text="Exact" value="1" />
         </EnumerationDomain>
         <Documentation>
-          How full traversal finds the hit inside a cell: Linear interpolates between
-          the cell's entry and exit (faster); Exact solves the trilinear field along the
-          ray as a cubic (slower, exact depth).
+          How full traversal finds the hit inside a cell: Exact (the default) solves the
+          trilinear field along the ray as a cubic and finds its first crossing; Linear
+          interpolates between the cell's entry and exit (the paper's, a few per cent
+          faster, and blind to a crossing that enters and leaves one cell).
         </Documentation>
       </IntVectorProperty>
 
