@@ -43,8 +43,8 @@ struct TraversalSettings
   /// trilinear field, so they see the crossings inside a cell that Linear, which looks
   /// only at a cell's entry and exit, does not: with Linear as the reference, most of
   /// headsq-1150's predicted pixels off by more than half a voxel were the prediction's
-  /// nearer (true) crossing. Exact costs full traversal 5-9 % and a predicted frame about
-  /// 1 % (performance.md, the eighth pass).
+  /// nearer (true) crossing. Exact costs full traversal 2-9 % and a predicted frame 0-1.5 %
+  /// (performance.md, the eighth pass).
   IntersectionMode intersectionMode = IntersectionMode::Exact;
   /// Sparse traversal for every ray that needs a search (no full traversal, no local):
   /// the benchmark's "sparse-only" mode, the paper's fast but lossy baseline.
