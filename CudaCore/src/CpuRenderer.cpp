@@ -187,6 +187,39 @@ void reproject(const FrameParams& now, const float* in, float* out)
   });
 }
 
+void quietTilesOf(const float* t, int w, int h, int radius, uint8_t* hit, uint8_t* quiet)
+{
+  const int T = kQuietTile, tx = (w + T - 1) / T, ty = (h + T - 1) / T;
+  std::fill(hit, hit + size_t(tx) * size_t(ty), uint8_t(0));
+  for (int y = 0; y < h; ++y)
+  {
+    const float* row = t + size_t(y) * size_t(w);
+    uint8_t* tiles = hit + size_t(y / T) * size_t(tx);
+    for (int x0 = 0; x0 < w; x0 += T)
+    {
+      bool any = false;
+      for (int x = x0; x < std::min(x0 + T, w); ++x)
+        any |= row[x] >= 0.0f;
+      tiles[x0 / T] |= uint8_t(any);
+    }
+  }
+  // A tile is quiet when no tile that the square of half-side `radius` around any of its
+  // pixels reaches holds a hit (the star of keepsMiss lies inside that square).
+  for (int j = 0; j < ty; ++j)
+  {
+    const int b0 = std::max(0, j * T - radius) / T, b1 = std::min(h - 1, j * T + T - 1 + radius) / T;
+    for (int i = 0; i < tx; ++i)
+    {
+      const int a0 = std::max(0, i * T - radius) / T, a1 = std::min(w - 1, i * T + T - 1 + radius) / T;
+      bool any = false;
+      for (int b = b0; b <= b1 && !any; ++b)
+        for (int a = a0; a <= a1; ++a)
+          any |= bool(hit[size_t(b) * size_t(tx) + size_t(a)]);
+      quiet[size_t(j) * size_t(tx) + size_t(i)] = uint8_t(!any);
+    }
+  }
+}
+
 Status validate(const FrameRequest& r)
 {
   const VolumeDesc& v = r.volume;
@@ -271,7 +304,7 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   stats.motionRadius = params.motionRadius;
   stats.reprojected = params.reproject;
   stats.bufferBytes = view.prediction.bytes() + view.rgba.size() + view.depth.size() * sizeof(float) +
-    view.traversal.size() + view.reprojected.size() * sizeof(float) + bricks.bytes();
+    view.traversal.size() + view.reprojected.size() * sizeof(float) + view.quietTiles.size() + bricks.bytes();
   return Status::Ok;
 }
 
@@ -311,6 +344,21 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
     else
       pass();
     out.predictionIn = view.reprojected.data();
+  }
+  if (!params.fullFrame && params.motionRadius > 0 && params.settings.keepMisses && !params.opaqueDepth)
+  {
+    // Where the scratch cannot be had, keepsMiss reads its stars: the same frame.
+    const size_t tiles = size_t((r.width + kQuietTile - 1) / kQuietTile) * size_t((r.height + kQuietTile - 1) / kQuietTile);
+    try
+    {
+      view.quietTiles.resize(2 * tiles);
+      quietTilesOf(out.predictionIn, r.width, r.height, params.motionRadius, view.quietTiles.data(),
+        view.quietTiles.data() + tiles);
+      params.quietTiles = view.quietTiles.data() + tiles;
+    }
+    catch (const std::bad_alloc&)
+    {
+    }
   }
   out.rgba = view.rgba.data();
   out.depth = view.depth.data();

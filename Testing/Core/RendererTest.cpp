@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <random>
 #include <string>
 
 using namespace pbvr;
@@ -193,6 +194,98 @@ TEST(Renderer, PredictedFramesMatchFullTraversalOnASmoothSurface)
   EXPECT_EQ(predictedFrames, 9);
   EXPECT_LT(worstMismatch, 0.5);
   EXPECT_LT(worstDepth, test::refinedBracket(TraversalSettings{}));
+}
+
+// quietTilesOf, the CPU's short cut for kept misses: a tile is quiet only where no hit lies
+// within the radius of any of its pixels (against a brute-force search of random sparse
+// hits), and it is quiet wherever no hit lies within the radius plus a tile (it works in
+// whole tiles), so the short cut is taken away from the surface.
+TEST(Renderer, QuietTilesHoldNoHitWithinTheRadius)
+{
+  std::mt19937 rng(3);
+  int quietTiles = 0, busyTiles = 0;
+  for (int trial = 0; trial < 60; ++trial)
+  {
+    const int w = 17 + int(rng() % 60), h = 9 + int(rng() % 50), radius = 1 + int(rng() % 12);
+    std::vector<float> t(size_t(w) * h, kHitBoxMissSurface);
+    for (int k = int(rng() % 6); k > 0; --k)
+      t[rng() % t.size()] = 10.0f; // a few hits
+    if (trial % 5 == 0)
+      t[rng() % t.size()] = kMissBox;
+    const int tx = (w + kQuietTile - 1) / kQuietTile, ty = (h + kQuietTile - 1) / kQuietTile;
+    std::vector<uint8_t> hit(size_t(tx) * ty), quiet(size_t(tx) * ty);
+    quietTilesOf(t.data(), w, h, radius, hit.data(), quiet.data());
+    // Brute force: a hit within `reach` (either axis) of some pixel of tile (i, j).
+    auto hitWithin = [&](int i, int j, int reach) {
+      bool near = false;
+      for (int y = std::max(0, j * kQuietTile - reach); y < std::min(h, (j + 1) * kQuietTile + reach); ++y)
+        for (int x = std::max(0, i * kQuietTile - reach); x < std::min(w, (i + 1) * kQuietTile + reach); ++x)
+          near |= t[size_t(y) * w + x] >= 0.0f;
+      return near;
+    };
+    for (int j = 0; j < ty; ++j)
+      for (int i = 0; i < tx; ++i)
+      {
+        const bool q = quiet[size_t(j) * tx + i];
+        ASSERT_FALSE(q && hitWithin(i, j, radius)) << "trial " << trial << " tile " << i << ", " << j;
+        ASSERT_TRUE(q || hitWithin(i, j, radius + kQuietTile)) << "trial " << trial << " tile " << i << ", " << j;
+        quietTiles += q;
+        busyTiles += !q;
+      }
+  }
+  EXPECT_GT(quietTiles, 100);
+  EXPECT_GT(busyTiles, 100);
+}
+
+// The short cut changes no frame: every predicted frame of an orbit, as CpuRenderer draws
+// it (with quiet tiles), is to the bit the frame renderPixel draws from the same buffer
+// and parameters without them (every kept miss read its star); and most kept misses lay
+// in a quiet tile.
+TEST(Renderer, QuietTilesKeepTheSameMissesAsTheStar)
+{
+  const SphereScene s;
+  CpuRenderer cpu(1);
+  VolumeBricks bricks;
+  View view;
+  FrameStatistics st;
+  uint64_t kept = 0, keptQuiet = 0;
+  for (int f = 0; f < 8; ++f)
+  {
+    const FrameRequest r = s.request(1.0 * f, 128);
+    View probe = view;
+    FrameParams p;
+    ASSERT_EQ(prepareFrame(r, bricks, probe, p, st), Status::Ok);
+    ASSERT_EQ(cpu.render(r, bricks, view, st), Status::Ok);
+    if (st.kind != FrameKind::Predicted)
+      continue;
+    ASSERT_GT(p.motionRadius, 0);
+    const size_t n = size_t(r.width) * r.height;
+    std::vector<float> out(n);
+    std::vector<uint8_t> rgba(4 * n), kind(n);
+    std::vector<float> depth(n);
+    const FrameBuffers fb{ probe.prediction.read(), out.data(), rgba.data(), depth.data(), kind.data() };
+    ASSERT_EQ(p.quietTiles, nullptr);
+    const VolumeView<float> vol(s.vol);
+    for (int y = 0; y < r.height; ++y)
+      for (int x = 0; x < r.width; ++x)
+        renderPixel(vol, bricks.grid(), p, fb, x, y);
+    EXPECT_EQ(rgba, view.rgba) << "frame " << f;
+    EXPECT_EQ(depth, view.depth) << "frame " << f;
+    EXPECT_EQ(kind, view.traversal) << "frame " << f;
+    const int tx = (r.width + kQuietTile - 1) / kQuietTile;
+    std::vector<uint8_t> hit(view.quietTiles.size() / 2), quiet(view.quietTiles.size() / 2);
+    quietTilesOf(probe.prediction.read(), r.width, r.height, p.motionRadius, hit.data(), quiet.data());
+    for (size_t i = 0; i < n; ++i)
+      if (kind[i] == uint8_t(TraversalKind::KeptMiss))
+      {
+        ++kept;
+        keptQuiet += quiet[(i / r.width) / kQuietTile * tx + (i % r.width) / kQuietTile];
+      }
+  }
+  std::printf("[ figures  ] kept misses %llu, %llu of them in quiet tiles\n", (unsigned long long)kept,
+    (unsigned long long)keptQuiet);
+  EXPECT_GT(kept, 1000u);
+  EXPECT_GT(keptQuiet, kept / 2);
 }
 
 TEST(Renderer, StatisticsAccountForEveryPixel)

@@ -148,6 +148,10 @@ struct FrameParams
   /// missed without generating a ray (see screenBoxOf). Default: the whole screen.
   glm::ivec2 boxLo{ 0 }, boxHi{ 1 << 30 };
   const float* opaqueDepth = nullptr;  ///< window depth of opaque geometry per pixel, or null
+  /// Optional (the CPU backend makes it, quietTilesOf): a byte per kQuietTile² tile of
+  /// the screen, row by row, 1 where no pixel within motionRadius of any of the tile's
+  /// pixels was predicted to hit. keepsMiss then needs no star test there.
+  const uint8_t* quietTiles = nullptr;
   bool hasPreviousCamera = false;      ///< the last frame's camera, for Predictor::Reprojection
   bool reproject = false;              ///< this frame's prediction is reprojected (prepareFrame decides)
   Camera previousCamera;               ///< (see lastFrameParams)
@@ -356,14 +360,23 @@ PBVR_HOSTDEV inline void writeOutsideBox(const FrameBuffers& out, int64_t i, int
   writeMisses(out, i, count, TraversalKind::None, kMissBox);
 }
 
+/// The side, in pixels, of the tiles of FrameParams::quietTiles.
+constexpr int kQuietTile = 8;
+
 /// Kept misses (TraversalSettings::keepMisses): no pixel within the frame's screen motion
-/// was predicted to hit, and no opaque geometry lies there.
+/// was predicted to hit, and no opaque geometry lies there. In a quiet tile (a square
+/// around the pixel that holds its star has no hit) the star is not read: the answer is
+/// the same, for a byte instead of 8 reads per pixel of radius.
 PBVR_HOSTDEV inline bool keepsMiss(const FrameParams& p, const float* predictionIn, int x, int y, int64_t i)
 {
   const int r = p.motionRadius;
   const float* t = predictionIn;
-  return p.settings.keepMisses && r > 0 &&
-    !anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return t[j] >= 0.0f; }) &&
+  if (!(p.settings.keepMisses && r > 0))
+    return false;
+  if (p.quietTiles && !p.opaqueDepth &&
+    p.quietTiles[(y / kQuietTile) * ((p.width + kQuietTile - 1) / kQuietTile) + x / kQuietTile])
+    return true;
+  return !anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return t[j] >= 0.0f; }) &&
     !(p.opaqueDepth &&
       (p.opaqueDepth[i] < 1.0f ||
         anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return p.opaqueDepth[j] < 1.0f; })));

@@ -56,6 +56,7 @@ struct View
   std::vector<float> depth;
   std::vector<uint8_t> traversal; ///< TraversalKind per pixel of the last frame
   std::vector<float> reprojected; ///< Predictor::Reprojection: the buffer this frame reads
+  std::vector<uint8_t> quietTiles; ///< FrameParams::quietTiles (CPU backend)
 };
 
 class Renderer
@@ -143,6 +144,12 @@ double sampleCostNs(const VolumeDesc& vol, int hits);
 /// `now`'s view and given its t along that pixel's ray (reprojectHit); where several land
 /// on one pixel the nearest wins. Pixels no hit lands on keep their own last value.
 void reproject(const FrameParams& now, const float* in, float* out);
+
+/// FrameParams::quietTiles of the prediction `t` (width x height) for screen motion
+/// `radius` > 0: `quiet` gets ceil(width / kQuietTile) x ceil(height / kQuietTile)
+/// bytes, 1 for a tile no pixel of which has a hit (t >= 0) within `radius` pixels along
+/// either axis. `hitTiles` is scratch of the same size.
+void quietTilesOf(const float* t, int width, int height, int radius, uint8_t* hitTiles, uint8_t* quiet);
 
 /// Validation alone (also used by callers that want the message before rendering).
 Status validate(const FrameRequest& request);
