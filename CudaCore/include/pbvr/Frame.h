@@ -149,8 +149,8 @@ struct FrameParams
   glm::ivec2 boxLo{ 0 }, boxHi{ 1 << 30 };
   const float* opaqueDepth = nullptr;  ///< window depth of opaque geometry per pixel, or null
   /// Optional (the CPU backend makes it, quietTilesOf): a byte per kQuietTile² tile of
-  /// the screen, row by row, 1 where no pixel within motionRadius of any of the tile's
-  /// pixels was predicted to hit. keepsMiss then needs no star test there.
+  /// the screen, row by row, 1 only where no pixel within motionRadius of any of the
+  /// tile's pixels was predicted to hit. keepsMiss then needs no star test there.
   const uint8_t* quietTiles = nullptr;
   bool hasPreviousCamera = false;      ///< the last frame's camera, for Predictor::Reprojection
   bool reproject = false;              ///< this frame's prediction is reprojected (prepareFrame decides)

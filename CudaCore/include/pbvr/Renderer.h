@@ -147,8 +147,10 @@ void reproject(const FrameParams& now, const float* in, float* out);
 
 /// FrameParams::quietTiles of the prediction `t` (width x height) for screen motion
 /// `radius` > 0: `quiet` gets ceil(width / kQuietTile) x ceil(height / kQuietTile)
-/// bytes, 1 for a tile no pixel of which has a hit (t >= 0) within `radius` pixels along
-/// either axis. `hitTiles` is scratch of the same size.
+/// bytes, 1 for a tile none of whose pixels has a hit (t >= 0) within `radius` pixels
+/// along either axis. It works in whole tiles, so it may leave such a tile at 0 when a
+/// hit lies within `radius` + kQuietTile (the star is then read). `hitTiles` is scratch
+/// of the same size.
 void quietTilesOf(const float* t, int width, int height, int radius, uint8_t* hitTiles, uint8_t* quiet);
 
 /// Validation alone (also used by callers that want the message before rendering).
