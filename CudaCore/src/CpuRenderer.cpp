@@ -189,7 +189,7 @@ void reproject(const FrameParams& now, const float* in, float* out)
 
 void quietTilesOf(const float* t, int w, int h, int radius, uint8_t* hit, uint8_t* quiet)
 {
-  const int T = kQuietTile, tx = (w + T - 1) / T, ty = (h + T - 1) / T;
+  const int T = kQuietTile, tx = quietTilesAcross(w), ty = quietTilesAcross(h);
   std::fill(hit, hit + size_t(tx) * size_t(ty), uint8_t(0));
   for (int y = 0; y < h; ++y)
   {
@@ -348,7 +348,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   if (!params.fullFrame && params.motionRadius > 0 && params.settings.keepMisses && !params.opaqueDepth)
   {
     // Where the scratch cannot be had, keepsMiss reads its stars: the same frame.
-    const size_t tiles = size_t((r.width + kQuietTile - 1) / kQuietTile) * size_t((r.height + kQuietTile - 1) / kQuietTile);
+    const size_t tiles = size_t(quietTilesAcross(r.width)) * size_t(quietTilesAcross(r.height));
     try
     {
       view.quietTiles.resize(2 * tiles);

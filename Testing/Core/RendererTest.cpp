@@ -212,7 +212,7 @@ TEST(Renderer, QuietTilesHoldNoHitWithinTheRadius)
       t[rng() % t.size()] = 10.0f; // a few hits
     if (trial % 5 == 0)
       t[rng() % t.size()] = kMissBox;
-    const int tx = (w + kQuietTile - 1) / kQuietTile, ty = (h + kQuietTile - 1) / kQuietTile;
+    const int tx = quietTilesAcross(w), ty = quietTilesAcross(h);
     std::vector<uint8_t> hit(size_t(tx) * ty), quiet(size_t(tx) * ty);
     quietTilesOf(t.data(), w, h, radius, hit.data(), quiet.data());
     // Brute force: a hit within `reach` (either axis) of some pixel of tile (i, j).
@@ -272,7 +272,7 @@ TEST(Renderer, QuietTilesKeepTheSameMissesAsTheStar)
     EXPECT_EQ(rgba, view.rgba) << "frame " << f;
     EXPECT_EQ(depth, view.depth) << "frame " << f;
     EXPECT_EQ(kind, view.traversal) << "frame " << f;
-    const int tx = (r.width + kQuietTile - 1) / kQuietTile;
+    const int tx = quietTilesAcross(r.width);
     std::vector<uint8_t> hit(view.quietTiles.size() / 2), quiet(view.quietTiles.size() / 2);
     quietTilesOf(probe.prediction.read(), r.width, r.height, p.motionRadius, hit.data(), quiet.data());
     for (size_t i = 0; i < n; ++i)

@@ -363,6 +363,12 @@ PBVR_HOSTDEV inline void writeOutsideBox(const FrameBuffers& out, int64_t i, int
 /// The side, in pixels, of the tiles of FrameParams::quietTiles.
 constexpr int kQuietTile = 8;
 
+/// How many quiet tiles cover `pixels` pixels along one axis.
+PBVR_HOSTDEV inline int quietTilesAcross(int pixels)
+{
+  return (pixels + kQuietTile - 1) / kQuietTile;
+}
+
 /// Kept misses (TraversalSettings::keepMisses): no pixel within the frame's screen motion
 /// was predicted to hit, and no opaque geometry lies there. In a quiet tile (a square
 /// around the pixel that holds its star has no hit) the star is not read: the answer is
@@ -374,7 +380,7 @@ PBVR_HOSTDEV inline bool keepsMiss(const FrameParams& p, const float* prediction
   if (!(p.settings.keepMisses && r > 0))
     return false;
   if (p.quietTiles && !p.opaqueDepth &&
-    p.quietTiles[(y / kQuietTile) * ((p.width + kQuietTile - 1) / kQuietTile) + x / kQuietTile])
+    p.quietTiles[(y / kQuietTile) * quietTilesAcross(p.width) + x / kQuietTile])
     return true;
   return !anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return t[j] >= 0.0f; }) &&
     !(p.opaqueDepth &&
