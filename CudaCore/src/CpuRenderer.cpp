@@ -259,6 +259,7 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   if (st != Status::Ok)
     return st;
   stats.brickBuildMs = stats.bricksRebuilt ? msSince(tb) : 0.0;
+  bricks.updateClearance(float(r.isovalue));
 
   const PredictionKey key = predictionKeyOf(r);
   const size_t n = size_t(r.width) * size_t(r.height);

@@ -437,6 +437,9 @@ struct CudaRenderer::Impl
     grid.bricks = bricks.as<BrickStatistics>();
     if (grid.regions)
       grid.regions = reinterpret_cast<const BrickRange*>(grid.bricks + hostBricks.statistics().size());
+    // The clearance map is not uploaded: the walks leave the same boxes brick by brick and
+    // by region, to the same state (CellWalk::leaveBox), so the frame is the same.
+    grid.clearance = nullptr;
     VolumeDesc d = r.volume;
     d.data = volume.ptr;
     d.strides = glm::i64vec3(0); // packed on the device

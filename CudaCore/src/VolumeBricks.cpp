@@ -104,12 +104,15 @@ void VolumeBricks::clear()
 {
   stats_.clear();
   regions_.clear();
+  clearance_.clear();
+  clearanceValid_ = false;
   valid_ = false;
 }
 
 Status VolumeBricks::build(const VolumeDesc& volume, int brickSize)
 {
   valid_ = false;
+  clearanceValid_ = false;
   if (!volume.data || volume.dims.x < 1 || volume.dims.y < 1 || volume.dims.z < 1)
     return Status::InvalidVolume;
   if (brickSize < 1)
@@ -222,6 +225,60 @@ Status VolumeBricks::update(const VolumeDesc& volume, uint64_t dataVersion, int 
   return Status::Ok;
 }
 
+void VolumeBricks::updateClearance(float iso)
+{
+  if (!valid_ || (clearanceValid_ && iso == clearanceIso_))
+    return;
+  clearanceValid_ = false;
+  const size_t total = stats_.size();
+  try
+  {
+    clearance_.resize(total);
+  }
+  catch (const std::bad_alloc&)
+  {
+    clearance_.clear();
+    return;
+  }
+  for (size_t b = 0; b < total; ++b)
+    clearance_[b] = containsIso(stats_[b].min, stats_[b].max, iso) ? 0 : kClearanceMax;
+  // The chessboard distance transform in two raster passes (Rosenfeld and Pfaltz): each
+  // brick takes one more than the least of its 13 neighbours already visited, forward,
+  // then of the other 13, backward. With all 26 neighbours one step apart this is exact.
+  const glm::ivec3 n = count_;
+  auto pass = [&](int dir) {
+    const glm::ivec3 first = dir > 0 ? glm::ivec3(0) : n - 1;
+    for (int z = first.z; z >= 0 && z < n.z; z += dir)
+      for (int y = first.y; y >= 0 && y < n.y; y += dir)
+        for (int x = first.x; x >= 0 && x < n.x; x += dir)
+        {
+          const size_t at = size_t(x + int64_t(n.x) * (y + int64_t(n.y) * z));
+          int best = clearance_[at];
+          if (best == 0)
+            continue;
+          // The neighbours before (x, y, z) in this pass' order: the 9 of the previous
+          // plane, the 3 of the previous row and the previous brick of this row.
+          for (int dz = -1; dz <= 0; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx)
+              {
+                if (dz == 0 && (dy > 0 || (dy == 0 && dx >= 0)))
+                  continue;
+                const int qx = x + dir * dx, qy = y + dir * dy, qz = z + dir * dz;
+                if (qx < 0 || qy < 0 || qz < 0 || qx >= n.x || qy >= n.y || qz >= n.z)
+                  continue;
+                const int c = clearance_[size_t(qx + int64_t(n.x) * (qy + int64_t(n.y) * qz))] + 1;
+                best = c < best ? c : best;
+              }
+          clearance_[at] = uint8_t(best);
+        }
+  };
+  pass(1);
+  pass(-1);
+  clearanceIso_ = iso;
+  clearanceValid_ = true;
+}
+
 BrickGrid VolumeBricks::grid() const
 {
   BrickGrid g;
@@ -231,6 +288,11 @@ BrickGrid VolumeBricks::grid() const
   g.cells = cells_;
   g.regions = regions_.empty() ? nullptr : regions_.data();
   g.regionCount = regionCount_;
+  if (clearanceValid_)
+  {
+    g.clearance = clearance_.data();
+    g.clearanceIso = clearanceIso_;
+  }
   return g;
 }
 

@@ -240,6 +240,81 @@ TEST(Bricks, RegionRangeIsTheUnionOfItsBricks)
   }
 }
 
+// The clearance map is each brick's chessboard distance to the nearest brick that may
+// hold the isovalue, capped at kClearanceMax: checked against brute force on a field
+// with scattered small features and a NaN slab (whose bricks hold nothing), for several
+// isovalues, one that no brick holds among them. The grid carries the map for its own
+// isovalue only, and emptyBox ignores it for another.
+TEST(Bricks, ClearanceIsTheChessboardDistanceToABrickThatMayHoldTheIsovalue)
+{
+  const glm::ivec3 dims(61, 45, 30); // bricks of 4 cells: 15 x 11 x 8
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const auto v = test::sampleGrid<float>(dims, [&](glm::dvec3 p) {
+    if (p.z >= 25.0)
+      return double(nan);
+    // Bumps at a few points, each a few bricks across, in an otherwise flat field.
+    const glm::dvec3 at[3] = { { 10, 7, 5 }, { 47, 33, 18 }, { 30, 40, 9 } };
+    double f = 0.0;
+    for (const glm::dvec3& a : at)
+      f = std::fmax(f, 10.0 - glm::length(p - a));
+    return f;
+  });
+  VolumeBricks bricks;
+  ASSERT_EQ(bricks.build(test::describe(v, dims), 4), Status::Ok);
+  EXPECT_EQ(bricks.grid().clearance, nullptr);
+  const glm::ivec3 n = bricks.grid().count;
+  ASSERT_EQ(n, glm::ivec3(15, 11, 8));
+  int farthest = 0;
+  for (const float iso : { 1.0f, 6.0f, 9.5f, 100.0f })
+  {
+    bricks.updateClearance(iso);
+    const BrickGrid g = bricks.grid();
+    ASSERT_EQ(g.clearance, bricks.clearance().data());
+    ASSERT_EQ(g.clearanceIso, iso);
+    ASSERT_EQ(bricks.clearance().size(), size_t(n.x) * n.y * n.z);
+    std::vector<glm::ivec3> holding;
+    for (int z = 0; z < n.z; ++z)
+      for (int y = 0; y < n.y; ++y)
+        for (int x = 0; x < n.x; ++x)
+        {
+          const BrickStatistics& b = bricks.statistics()[size_t(g.indexOf({ x, y, z }))];
+          if (containsIso(b.min, b.max, iso))
+            holding.push_back({ x, y, z });
+        }
+    EXPECT_EQ(holding.empty(), iso == 100.0f);
+    for (int z = 0; z < n.z; ++z)
+      for (int y = 0; y < n.y; ++y)
+        for (int x = 0; x < n.x; ++x)
+        {
+          int d = kClearanceMax;
+          for (const glm::ivec3& h : holding)
+          {
+            const glm::ivec3 e = glm::abs(h - glm::ivec3(x, y, z));
+            d = std::min(d, std::max(e.x, std::max(e.y, e.z)));
+          }
+          ASSERT_EQ(int(g.clearance[g.indexOf({ x, y, z })]), d) << x << " " << y << " " << z << " iso " << iso;
+          if (d < kClearanceMax)
+            farthest = std::max(farthest, d);
+        }
+    // Another isovalue than the map's: emptyBox gives at most the brick's region.
+    glm::ivec3 lo, hi;
+    const glm::ivec3 b(7, 5, 7);
+    ASSERT_GE(g.clearance[g.indexOf(b)], 2) << "iso " << iso;
+    ASSERT_TRUE(g.emptyBox(b, iso, lo, hi));
+    const int c = g.clearance[g.indexOf(b)];
+    EXPECT_EQ(lo, glm::max(b - (c - 1), glm::ivec3(0)));
+    EXPECT_EQ(hi, glm::min(b + c, n));
+    glm::ivec3 rlo, rhi;
+    if (g.emptyBox(b, iso + 0.25f, lo, hi))
+    {
+      ASSERT_TRUE(g.regionEmpty(b, iso + 0.25f, rlo, rhi));
+      EXPECT_EQ(lo, rlo);
+      EXPECT_EQ(hi, rhi);
+    }
+  }
+  EXPECT_GE(farthest, 5); // the map was tested beyond a region's width
+}
+
 TEST(Bricks, KappaFromVarianceIsTheLinearMap)
 {
   const float kMin = 0.1f, kMax = 0.3f, vMin = 2.0f, vMax = 10.0f;

@@ -692,24 +692,30 @@ TEST(Traversal, FullTraversalBrickSkippingIsExact)
   }
 }
 
-// Regions of bricks that cannot hold the isovalue are left in one move by full, sparse
-// and local traversal (BrickGrid::regionEmpty). That may change only the work: every hit,
-// its t (to the bit) and the samples and cells read must be those of the brick-by-brick
-// walks, for rays from around and from inside the volume, every traversal, certified or
-// not, while fewer brick crossings are walked.
-TEST(Traversal, RegionSkippingChangesOnlyTheWork)
+// Boxes of bricks that cannot hold the isovalue are left in one move by full, sparse and
+// local traversal: regions (BrickGrid::regionEmpty) and the clearance map's cubes
+// (BrickGrid::emptyBox). That may change only the work: every hit, its t (to the bit) and
+// the samples and cells read must be those of the brick-by-brick walks, for rays from
+// around and from inside the volume, every traversal, certified or not, while fewer
+// brick crossings are walked with regions and fewer still with the clearance map too.
+TEST(Traversal, EmptySpaceSkippingChangesOnlyTheWork)
 {
   const glm::dvec3 centre(47.5 + 0.173, 47.5 - 0.231, 47.5 + 0.117);
   for (const int brickSize : { 2, 4, 8 })
   {
-    const TestVolume vol(glm::ivec3(96), SphereField{ centre }, 0.1f, 0.3f, brickSize);
+    TestVolume vol(glm::ivec3(96), SphereField{ centre }, 0.1f, 0.3f, brickSize);
+    const float iso = 12.0f;
     BrickGrid bricksOnly = vol.grid;
     bricksOnly.regions = nullptr;
     ASSERT_NE(vol.grid.regions, nullptr);
-    const float iso = 12.0f;
+    ASSERT_EQ(vol.grid.clearance, nullptr);
+    vol.bricks.updateClearance(iso);
+    const BrickGrid cleared = vol.bricks.grid();
+    ASSERT_NE(cleared.clearance, nullptr);
+    const BrickGrid* grids[3] = { &bricksOnly, &vol.grid, &cleared };
     std::mt19937 rng(43 + brickSize);
     std::uniform_real_distribution<float> U(-1.0f, 1.0f), unit(0.0f, 1.0f);
-    uint64_t crossingsRegions = 0, crossingsBricks = 0;
+    uint64_t crossings[3] = {};
     int hits = 0;
     for (int i = 0; i < kRays; ++i)
     {
@@ -722,7 +728,6 @@ TEST(Traversal, RegionSkippingChangesOnlyTheWork)
       const float predicted = span.empty() ? 0.0f : span.t0 + unit(rng) * (span.t1 - span.t0);
       for (int kind = 0; kind < 4; ++kind)
       {
-        TraversalCounters a, b;
         auto run = [&](const BrickGrid& g, TraversalCounters& n) {
           switch (kind)
           {
@@ -732,20 +737,29 @@ TEST(Traversal, RegionSkippingChangesOnlyTheWork)
             default: return localTraversal(vol.view, g, ray, span, predicted, iso, 5, n, true);
           }
         };
-        const TraversalResult withRegions = run(vol.grid, a), brickByBrick = run(bricksOnly, b);
-        ASSERT_EQ(withRegions.hit, brickByBrick.hit) << "ray " << i << " kind " << kind << " brick " << brickSize;
-        ASSERT_EQ(withRegions.t, brickByBrick.t) << "ray " << i << " kind " << kind << " brick " << brickSize;
-        ASSERT_EQ(a.samples, b.samples) << "ray " << i << " kind " << kind << " brick " << brickSize;
-        ASSERT_EQ(a.cells, b.cells) << "ray " << i << " kind " << kind << " brick " << brickSize;
-        hits += withRegions.hit;
-        crossingsRegions += a.bricksSkipped;
-        crossingsBricks += b.bricksSkipped;
+        TraversalCounters n[3];
+        TraversalResult r[3];
+        for (int g = 0; g < 3; ++g)
+          r[g] = run(*grids[g], n[g]);
+        for (int g = 1; g < 3; ++g)
+        {
+          ASSERT_EQ(r[g].hit, r[0].hit) << "ray " << i << " kind " << kind << " brick " << brickSize << " grid " << g;
+          ASSERT_EQ(r[g].t, r[0].t) << "ray " << i << " kind " << kind << " brick " << brickSize << " grid " << g;
+          ASSERT_EQ(n[g].samples, n[0].samples) << "ray " << i << " kind " << kind << " grid " << g;
+          ASSERT_EQ(n[g].cells, n[0].cells) << "ray " << i << " kind " << kind << " grid " << g;
+        }
+        hits += r[0].hit;
+        for (int g = 0; g < 3; ++g)
+          crossings[g] += n[g].bricksSkipped;
       }
     }
-    std::printf("[ figures  ] brick %d: %d hits; empty crossings walked %llu brick by brick -> %llu with regions\n",
-      brickSize, hits, (unsigned long long)crossingsBricks, (unsigned long long)crossingsRegions);
+    std::printf("[ figures  ] brick %d: %d hits; empty crossings walked %llu brick by brick -> %llu with regions "
+                "-> %llu with the clearance map\n",
+      brickSize, hits, (unsigned long long)crossings[0], (unsigned long long)crossings[1],
+      (unsigned long long)crossings[2]);
     EXPECT_GT(hits, kRays);
-    EXPECT_LT(crossingsRegions, crossingsBricks);
+    EXPECT_LT(crossings[1], crossings[0]);
+    EXPECT_LT(crossings[2], crossings[1]);
   }
 }
 

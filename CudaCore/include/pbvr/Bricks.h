@@ -61,6 +61,10 @@ struct BrickRange
 
 constexpr int kRegionBricks = 4;
 
+/// The largest clearance a map stores (BrickGrid::clearance): a brick this far or
+/// farther from every brick that may hold the isovalue.
+constexpr int kClearanceMax = 255;
+
 /// A read-only view of the brick grid, as the per-pixel code sees it (host or device).
 struct BrickGrid
 {
@@ -70,6 +74,11 @@ struct BrickGrid
   glm::ivec3 cells{ 0 };     ///< cells per axis of the volume
   const BrickRange* regions = nullptr; ///< optional: without them every brick is walked
   glm::ivec3 regionCount{ 0 };
+  /// Optional, for the isovalue clearanceIso only: each brick's chessboard distance, in
+  /// bricks, to the nearest brick that may hold that isovalue (0 for such a brick, at most
+  /// kClearanceMax). Every brick within clearance - 1 of a brick cannot hold it either.
+  const uint8_t* clearance = nullptr;
+  float clearanceIso = 0.0f;
 
   PBVR_HOSTDEV int64_t indexOf(glm::ivec3 b) const
   {
@@ -90,6 +99,26 @@ struct BrickGrid
     lo = r * kRegionBricks;
     hi = glm::min(lo + kRegionBricks, count);
     return true;
+  }
+
+  /// Whether brick b, which cannot hold the isovalue, lies in a box of several bricks that
+  /// cannot either; then [lo, hi) receives the box. Where the clearance map is known for
+  /// this isovalue it gives the cube of bricks around b that is empty, at least 3 bricks
+  /// across (proximity clouds: near the surface, where regions hold a brick that may hold
+  /// it, such cubes are still several bricks across); else b's region, if it is empty.
+  PBVR_HOSTDEV bool emptyBox(glm::ivec3 b, float iso, glm::ivec3& lo, glm::ivec3& hi) const
+  {
+    if (clearance && iso == clearanceIso)
+    {
+      const int c = clearance[indexOf(b)];
+      if (c >= 2)
+      {
+        lo = glm::max(b - (c - 1), glm::ivec3(0));
+        hi = glm::min(b + c, count);
+        return true;
+      }
+    }
+    return regionEmpty(b, iso, lo, hi);
   }
 
   /// Brick holding cell c.

@@ -262,7 +262,8 @@ PBVR_HOSTDEV inline float solveInCell(const Real c[8], glm::vec3 cellOrigin, con
 /// With `grid`, the cells of a brick whose range excludes the isovalue are passed in one
 /// move (CellWalk::leaveBox) without reading their corners: a cell's corners are voxels
 /// of its brick, so its range lies in the brick's and the test below would reject it
-/// anyway; a region of such bricks (BrickGrid::regionEmpty) is passed in one move too.
+/// anyway; a box of such bricks (BrickGrid::emptyBox: a region, or a cube of the
+/// clearance map) is passed in one move too.
 /// The result is the same to the bit; only the reads and steps are saved.
 template <class V>
 PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interval span, typename V::Real iso,
@@ -298,7 +299,7 @@ PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interva
         brickEmpty = !containsIso(st.min, st.max, float(iso));
         n.bricksSkipped += brickEmpty;
         glm::ivec3 lo, hi;
-        if (brickEmpty && grid->regionEmpty(b, float(iso), lo, hi))
+        if (brickEmpty && grid->emptyBox(b, float(iso), lo, hi))
         {
           walk.leaveBox(lo * grid->size, glm::min(hi * grid->size, walk.cells));
           brickHi = brickLo; // no brick is current: the next cell looks its brick up
@@ -341,8 +342,8 @@ PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interva
 /// One sparse walk along the ray from `from` toward `to` (direction s = +1 away from the
 /// eye, -1 toward it). The bricks are visited in ray order by the same Amanatides–Woo walk
 /// as the cells, on the brick grid; a brick that cannot hold the isovalue is crossed
-/// without a sample, and a region of such bricks in one move (the walk's state after it
-/// is the brick-by-brick walk's, to the bit). Inside a brick each step yields a bracket
+/// without a sample, and a box of such bricks (BrickGrid::emptyBox) in one move (the
+/// walk's state after it is the brick-by-brick walk's, to the bit). Inside a brick each step yields a bracket
 /// of at most the brick's dt that never reaches past the brick, so every sample lies in
 /// a brick that may hold the surface.
 template <class V>
@@ -439,10 +440,10 @@ private:
       ++n.bricksSkipped;
       hasSample = false;
       glm::ivec3 lo, hi;
-      if (grid.regionEmpty(b, float(iso), lo, hi))
+      if (grid.emptyBox(b, float(iso), lo, hi))
       {
         bricks.leaveBox(lo, hi);
-        uOut = bricks.t; // where the last brick of the region is left, as stepping would
+        uOut = bricks.t; // where the last brick of the box is left, as stepping would
       }
       t = tStart + s * uOut;
     }

@@ -25,6 +25,11 @@ public:
   /// dt of every brick from its variance and the kappa range (Eq. 2, PAPER.md note 1).
   void assignSteps(float kappaMin, float kappaMax);
 
+  /// The clearance map (BrickGrid::clearance) for `iso`, rebuilt where the isovalue or
+  /// the statistics changed since the last call: two passes over the bricks. Without
+  /// memory for it the grid has none and the walks use the regions alone.
+  void updateClearance(float iso);
+
   BrickGrid grid() const;
   /// Variances are in the data's units squared, times one power of two where the
   /// largest would not fit a float (data beyond ~1e19): only their ratios matter to kappa.
@@ -34,7 +39,11 @@ public:
   float varianceMin() const { return vMin_; }
   float varianceMax() const { return vMax_; }
   int brickSize() const { return size_; }
-  size_t bytes() const { return stats_.size() * sizeof(BrickStatistics) + regions_.size() * sizeof(BrickRange); }
+  const std::vector<uint8_t>& clearance() const { return clearance_; }
+  size_t bytes() const
+  {
+    return stats_.size() * sizeof(BrickStatistics) + regions_.size() * sizeof(BrickRange) + clearance_.size();
+  }
   void clear();
 
 private:
@@ -42,6 +51,9 @@ private:
 
   std::vector<BrickStatistics> stats_;
   std::vector<BrickRange> regions_;
+  std::vector<uint8_t> clearance_;
+  float clearanceIso_ = 0.0f;
+  bool clearanceValid_ = false;
   glm::ivec3 count_{ 0 }, cells_{ 0 }, regionCount_{ 0 };
   int size_ = 0;
   float vMin_ = 0.0f, vMax_ = 0.0f, kappaMin_ = -1.0f, kappaMax_ = -1.0f;
