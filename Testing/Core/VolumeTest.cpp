@@ -154,6 +154,64 @@ TEST(Volume, StridedComponentSamplesLikeItsPackedCopy)
   }
 }
 
+// The gradient is the central difference of trilinear samples (A.2). Away from the faces
+// it is computed as one interpolation of corner differences per axis instead of from the
+// samples; both ways must give the samples' difference up to rounding, for every native
+// type, both orders, anisotropic spacing and points inside, near and outside the faces
+// (where clamping takes the samples' own path). The tolerance is the float resolution of
+// the samples' positions, not of the values: p + k e is rounded to float, which moves it
+// by up to 2^-22 voxels where it crosses a power of two (the interpolation of
+// differences works at p itself), so even a double volume agrees to about 1e-8 only.
+template <class T>
+void checkGradientIsTheSamplesDifference(const char* name, double range, double relTol)
+{
+  const glm::ivec3 dims(13, 11, 9);
+  std::mt19937 rng(17 + sizeof(T));
+  std::uniform_real_distribution<double> value(-range, range);
+  std::vector<T> v(size_t(dims.x) * dims.y * dims.z);
+  for (T& x : v)
+    x = T(std::is_unsigned<T>::value ? std::fabs(value(rng)) : value(rng));
+  VolumeDesc d = test::describe(v, dims);
+  d.spacing = glm::vec3(0.5f, 2.0f, 1.25f);
+  const VolumeView<T> vol(d);
+  std::uniform_real_distribution<float> u(-1.5f, 13.5f);
+  double worst = 0.0;
+  int interior = 0;
+  for (int n = 0; n < 4000; ++n)
+  {
+    const glm::vec3 p(u(rng), u(rng), u(rng) * 0.7f);
+    for (const int order : { 2, 4 })
+    {
+      const int r = order == 4 ? 2 : 1;
+      interior += order == 2 && glm::all(glm::greaterThanEqual(p, glm::vec3(float(r)))) &&
+        glm::all(glm::lessThan(p, glm::vec3(dims - 1 - r)));
+      const auto g = vol.gradient(p, order);
+      for (int a = 0; a < 3; ++a)
+      {
+        glm::vec3 e(0.0f);
+        e[a] = 1.0f;
+        auto at = [&](float k) { return double(vol.sample(p + k * e)); };
+        const double ref = (order == 4 ? (-at(2.0f) + 8.0 * at(1.0f) - 8.0 * at(-1.0f) + at(-2.0f)) / 12.0
+                                       : (at(1.0f) - at(-1.0f)) / 2.0) / double(d.spacing[a]);
+        const double err = std::fabs(double(g[a]) - ref) / range;
+        worst = std::max(worst, err);
+        ASSERT_LE(err, relTol) << "order " << order << " axis " << a << " p " << p.x << " " << p.y << " " << p.z;
+      }
+    }
+  }
+  std::printf("[ gradient ] %s: %d of 4000 points inside the faces; max |gradient - samples' difference| = %.3g of the range\n",
+    name, interior, worst);
+  EXPECT_GT(interior, 600);
+}
+
+TEST(Volume, GradientIsTheSamplesDifference)
+{
+  checkGradientIsTheSamplesDifference<uint8_t>("uint8", 255.0, 1e-6);
+  checkGradientIsTheSamplesDifference<int16_t>("int16", 30000.0, 1e-6);
+  checkGradientIsTheSamplesDifference<float>("float", 10.0, 1e-6);
+  checkGradientIsTheSamplesDifference<double>("double", 1e6, 1e-6);
+}
+
 TEST(Volume, OffsetsAreComputedIn64Bits)
 {
   // Packed strides of a volume over 2^32 voxels (described, never read).

@@ -165,6 +165,34 @@ struct VolumeView
   /// differences of O(h^2) (6 samples) or O(h^4) (12 samples), h = one voxel (Appendix A.2).
   PBVR_HOSTDEV glm::vec<3, Real> gradient(glm::vec3 p, int order) const
   {
+    const int r = order == 4 ? 2 : 1; // the farthest sample from p, in voxels
+    // Away from the faces, where no sample is clamped, the samples p +- k e lie in the cells
+    // c +- k e of p's cell c, at p's own fraction f. The interpolant is linear in the corner
+    // values, so each axis' difference of samples is one interpolation of the corners'
+    // differences: 3 interpolations instead of 6 or 12, one cell's offsets for all.
+    if (p.x >= float(r) && p.y >= float(r) && p.z >= float(r) && p.x < float(dims.x - 1 - r) &&
+      p.y < float(dims.y - 1 - r) && p.z < float(dims.z - 1 - r))
+    {
+      const glm::ivec3 c(int(p.x), int(p.y), int(p.z));
+      const glm::vec3 f = p - glm::vec3(c);
+      const T* base = data + (int64_t(c.x) * strides.x + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z);
+      const int64_t corner[8] = { 0, strides.x, strides.y, strides.x + strides.y, strides.z, strides.x + strides.z,
+        strides.y + strides.z, strides.x + strides.y + strides.z };
+      glm::vec<3, Real> g;
+      for (int a = 0; a < 3; ++a)
+      {
+        const int64_t e = strides[a];
+        Real d[8];
+        for (int k = 0; k < 8; ++k)
+        {
+          const T* q = base + corner[k];
+          d[k] = order == 4 ? Real(8) * difference(q[e], q[-e]) - difference(q[2 * e], q[-2 * e])
+                            : difference(q[e], q[-e]);
+        }
+        g[a] = trilinear(d, f) / Real(order == 4 ? 12 : 2) / Real(spacing[a]);
+      }
+      return g;
+    }
     glm::vec<3, Real> g;
     for (int a = 0; a < 3; ++a)
     {
@@ -179,6 +207,15 @@ struct VolumeView
       g[a] = d / Real(spacing[a]);
     }
     return g;
+  }
+
+  /// a - b for two stored values: exact in int for types narrower than int.
+  PBVR_HOSTDEV static Real difference(T a, T b)
+  {
+    if constexpr (sizeof(T) < sizeof(int))
+      return Real(int(a) - int(b));
+    else
+      return Real(a) - Real(b);
   }
 
   /// Field samples a gradient of this order costs.
