@@ -87,7 +87,7 @@ struct BrickGrid
 
   /// Whether brick b's region cannot hold the isovalue; then [lo, hi) receives the
   /// region's bricks.
-  PBVR_HOSTDEV bool regionEmpty(glm::ivec3 b, float iso, glm::ivec3& lo, glm::ivec3& hi) const
+  PBVR_FORCEINLINE PBVR_HOSTDEV bool regionEmpty(glm::ivec3 b, float iso, glm::ivec3& lo, glm::ivec3& hi) const
   {
     if (!regions)
       return false;
@@ -106,7 +106,7 @@ struct BrickGrid
   /// this isovalue it gives the cube of bricks around b that is empty, at least 3 bricks
   /// across (proximity clouds: near the surface, where regions hold a brick that may hold
   /// it, such cubes are still several bricks across); else b's region, if it is empty.
-  PBVR_HOSTDEV bool emptyBox(glm::ivec3 b, float iso, glm::ivec3& lo, glm::ivec3& hi) const
+  PBVR_FORCEINLINE PBVR_HOSTDEV bool emptyBox(glm::ivec3 b, float iso, glm::ivec3& lo, glm::ivec3& hi) const
   {
     if (clearance && iso == clearanceIso)
     {

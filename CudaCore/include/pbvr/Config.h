@@ -3,6 +3,9 @@
 // host compiler and under nvcc alike.
 #pragma once
 
+// PBVR_FORCEINLINE marks the small functions of the sampling and walking loops (a
+// sample, a walk's step, a brick test). GCC's -O3 heuristics kept some of them out of
+// line, and which ones moved with unrelated changes: calls in the innermost loops.
 #if defined(__CUDACC__)
 // GLM reads CUDA_VERSION, which only <cuda.h> defines; without it GLM_FORCE_CUDA fails.
 #include <cuda.h>
@@ -11,12 +14,15 @@
 #endif
 #define PBVR_HOSTDEV __host__ __device__
 #define PBVR_NOINLINE __noinline__
+#define PBVR_FORCEINLINE __forceinline__
 #else
 #define PBVR_HOSTDEV
 #if defined(__GNUC__)
 #define PBVR_NOINLINE __attribute__((noinline))
+#define PBVR_FORCEINLINE inline __attribute__((always_inline))
 #else
 #define PBVR_NOINLINE
+#define PBVR_FORCEINLINE inline
 #endif
 #endif
 

@@ -94,7 +94,7 @@ struct CellWalk
   }
 
   /// Yields the next cell and its interval [tIn, tOut]; false when the walk is over.
-  PBVR_HOSTDEV bool next(glm::ivec3& outCell, float& tIn, float& tOut)
+  PBVR_FORCEINLINE PBVR_HOSTDEV bool next(glm::ivec3& outCell, float& tIn, float& tOut)
   {
     if (done)
       return false;

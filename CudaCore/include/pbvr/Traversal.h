@@ -386,7 +386,7 @@ struct SparseWalk
   }
 
   /// Advances one step; false when the walk has left its span.
-  PBVR_HOSTDEV bool step(const V& vol, const BrickGrid& grid, const Ray& ray, Real iso, Bracket<Real>& out,
+  PBVR_FORCEINLINE PBVR_HOSTDEV bool step(const V& vol, const BrickGrid& grid, const Ray& ray, Real iso, Bracket<Real>& out,
     TraversalCounters& n)
   {
     while (!done)
@@ -425,7 +425,7 @@ struct SparseWalk
 private:
   // Takes the next brick along the walk. Returns false when it was crossed without a
   // sample (it cannot hold the isovalue, or the walk only touches it) or the walk is over.
-  PBVR_HOSTDEV bool enterBrick(const BrickGrid& grid, Real iso, TraversalCounters& n)
+  PBVR_FORCEINLINE PBVR_HOSTDEV bool enterBrick(const BrickGrid& grid, Real iso, TraversalCounters& n)
   {
     glm::ivec3 b;
     float uIn, uOut;

@@ -73,7 +73,7 @@ struct VolumeDesc
 /// Trilinear interpolation of the 8 corner values of a cell (corner index ix + 2 iy + 4 iz)
 /// at local coordinates f in [0,1]^3. The one copy of the interpolation formula.
 template <class Real>
-PBVR_HOSTDEV inline Real trilinear(const Real c[8], glm::vec3 f)
+PBVR_FORCEINLINE PBVR_HOSTDEV Real trilinear(const Real c[8], glm::vec3 f)
 {
   const Real fx = f.x, fy = f.y, fz = f.z;
   const Real x00 = c[0] + (c[1] - c[0]) * fx;
@@ -122,7 +122,7 @@ struct VolumeView
   }
 
   /// The 8 corner values of cell c (clamped at the faces of the volume).
-  PBVR_HOSTDEV void cellCorners(glm::ivec3 c, Real v[8]) const
+  PBVR_FORCEINLINE PBVR_HOSTDEV void cellCorners(glm::ivec3 c, Real v[8]) const
   {
     // One base offset and three steps (zero on an axis of one voxel) instead of eight
     // three-term offsets: this runs for every cell and every sample.
@@ -148,7 +148,7 @@ struct VolumeView
   }
 
   /// Trilinear sample at index-space point p with clamp addressing.
-  PBVR_HOSTDEV Real sample(glm::vec3 p) const
+  PBVR_FORCEINLINE PBVR_HOSTDEV Real sample(glm::vec3 p) const
   {
     const glm::vec3 q = { clampf(p.x, 0.0f, float(dims.x - 1)), clampf(p.y, 0.0f, float(dims.y - 1)),
       clampf(p.z, 0.0f, float(dims.z - 1)) };
