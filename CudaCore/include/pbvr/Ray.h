@@ -152,16 +152,42 @@ struct CellWalk
     }
     for (int a = 0; a < 3; ++a)
       if (a != e && step[a] != 0)
-        while (tNext[a] < exit[e] || (tNext[a] == exit[e] && a < e))
-        {
-          cell[a] += step[a];
-          tNext[a] = boundaryT(a);
-        }
+        crossBefore(a, exit[e], a < e);
     cell[e] = step[e] > 0 ? hi[e] : lo[e] - 1;
     if (cell[e] < 0 || cell[e] >= cells[e])
       done = true;
     else
       tNext[e] = boundaryT(e);
+  }
+
+  /// Moves axis a past each of its boundaries whose t comes before x (at x too, where
+  /// `tieFirst`), as stepping does one boundary at a time. The boundaries' t grow with
+  /// their index, so those crossed are a prefix. Its length is estimated from the point
+  /// at x and then corrected against boundaryT itself, so the result is stepping's to the
+  /// bit; boxes of the clearance map are tens of cells across, and stepping through them
+  /// cost a mispredicted loop exit per axis and an iteration per cell.
+  PBVR_HOSTDEV void crossBefore(int a, float x, bool tieFirst)
+  {
+    auto before = [&](float tb) { return tb < x || (tb == x && tieFirst); };
+    if (!before(tNext[a]))
+      return;
+    // The cell of axis a that holds the ray's point at x, counted from cell[a] along step.
+    const float q = origin[a] + x / invDir[a];
+    const float ahead = step[a] > 0 ? q - float(cell[a]) : float(cell[a]) + 1.0f - q;
+    int k = int(clampf(ahead, 1.0f, float(cells[a] + 1)));
+    auto boundaryAt = [&](int j) {
+      const int c = cell[a] + step[a] * j;
+      return (float(c + (step[a] > 0 ? 1 : 0)) - origin[a]) * invDir[a];
+    };
+    // k >= 1 boundaries are crossed (the first one is, tested above). Fewer where the
+    // estimate's last is not crossed; more while the next one is.
+    while (k > 1 && !before(boundaryAt(k - 1)))
+      --k;
+    float tb = boundaryAt(k);
+    while (before(tb))
+      tb = boundaryAt(++k);
+    cell[a] += step[a] * k;
+    tNext[a] = tb;
   }
 
   // Each boundary is computed from the origin, not accumulated by adding 1/|d| per
