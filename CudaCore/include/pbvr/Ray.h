@@ -166,26 +166,32 @@ struct CellWalk
   /// at x and then corrected against boundaryT itself, so the result is stepping's to the
   /// bit; boxes of the clearance map are tens of cells across, and stepping through them
   /// cost a mispredicted loop exit per axis and an iteration per cell.
-  PBVR_HOSTDEV void crossBefore(int a, float x, bool tieFirst)
+  PBVR_FORCEINLINE PBVR_HOSTDEV void crossBefore(int a, float x, bool tieFirst)
   {
     auto before = [&](float tb) { return tb < x || (tb == x && tieFirst); };
     if (!before(tNext[a]))
       return;
-    // The cell of axis a that holds the ray's point at x, counted from cell[a] along step.
-    const float q = origin[a] + x / invDir[a];
-    const float ahead = step[a] > 0 ? q - float(cell[a]) : float(cell[a]) + 1.0f - q;
-    int k = int(clampf(ahead, 1.0f, float(cells[a] + 1)));
     auto boundaryAt = [&](int j) {
       const int c = cell[a] + step[a] * j;
       return (float(c + (step[a] > 0 ? 1 : 0)) - origin[a]) * invDir[a];
     };
-    // k >= 1 boundaries are crossed (the first one is, tested above). Fewer where the
-    // estimate's last is not crossed; more while the next one is.
-    while (k > 1 && !before(boundaryAt(k - 1)))
-      --k;
-    float tb = boundaryAt(k);
-    while (before(tb))
-      tb = boundaryAt(++k);
+    // k boundaries are crossed: at least one (tested above), and where the second is
+    // too, as many as the cell of axis a that holds the ray's point at x is ahead of
+    // cell[a], corrected: fewer while the estimate's last is not crossed, more while the
+    // next one is.
+    int k = 1;
+    float tb = boundaryAt(1);
+    if (before(tb))
+    {
+      const float q = origin[a] + x / invDir[a];
+      const float ahead = step[a] > 0 ? q - float(cell[a]) : float(cell[a]) + 1.0f - q;
+      k = int(clampf(ahead, 2.0f, float(cells[a] + 1)));
+      while (k > 2 && !before(boundaryAt(k - 1)))
+        --k;
+      tb = boundaryAt(k);
+      while (before(tb))
+        tb = boundaryAt(++k);
+    }
     cell[a] += step[a] * k;
     tNext[a] = tb;
   }
