@@ -199,7 +199,8 @@ void checkGradientIsTheSamplesDifference(const char* name, double range, double 
       }
     }
   }
-  std::printf("[ gradient ] %s: %d of 4000 points inside the faces; max |gradient - samples' difference| = %.3g of the range\n",
+  std::printf("[ gradient ] %s: %d of 4000 points inside the faces; max |gradient - samples' difference| = %.3g "
+              "of the range\n",
     name, interior, worst);
   EXPECT_GT(interior, 600);
 }

@@ -343,9 +343,9 @@ PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interva
 /// eye, -1 toward it). The bricks are visited in ray order by the same Amanatides–Woo walk
 /// as the cells, on the brick grid; a brick that cannot hold the isovalue is crossed
 /// without a sample, and a box of such bricks (BrickGrid::emptyBox) in one move (the
-/// walk's state after it is the brick-by-brick walk's, to the bit). Inside a brick each step yields a bracket
-/// of at most the brick's dt that never reaches past the brick, so every sample lies in
-/// a brick that may hold the surface.
+/// walk's state after it is the brick-by-brick walk's, to the bit). Inside a brick each
+/// step yields a bracket of at most the brick's dt that never reaches past the brick, so
+/// every sample lies in a brick that may hold the surface.
 template <class V>
 struct SparseWalk
 {
@@ -386,8 +386,8 @@ struct SparseWalk
   }
 
   /// Advances one step; false when the walk has left its span.
-  PBVR_FORCEINLINE PBVR_HOSTDEV bool step(const V& vol, const BrickGrid& grid, const Ray& ray, Real iso, Bracket<Real>& out,
-    TraversalCounters& n)
+  PBVR_FORCEINLINE PBVR_HOSTDEV bool step(const V& vol, const BrickGrid& grid, const Ray& ray, Real iso,
+    Bracket<Real>& out, TraversalCounters& n)
   {
     while (!done)
     {
