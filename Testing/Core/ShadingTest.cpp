@@ -5,6 +5,12 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
 using namespace pbvr;
 
 namespace
@@ -57,6 +63,34 @@ TEST(Shading, SpecularPeaksInTheMirrorDirection)
   expectColour(phongShade(p, { 0, 0, 1 }, mirror), glm::vec3(0.3f));
   const glm::vec3 off = glm::normalize(glm::vec3(-1, 0.3f, 1));
   EXPECT_LT(phongShade(p, { 0, 0, 1 }, off).x, 0.3f);
+}
+
+// The specular power by repeated squaring for whole exponents p up to 256: each squaring
+// doubles the relative error of what it squares, so the result lies within about p
+// float epsilons of the true power (1.5e-5 at 256: a thousandth of an 8-bit level of a
+// full highlight). Any other exponent is powf's own.
+TEST(Shading, SpecularPowIsThePowerForWholeExponents)
+{
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(1e-3f, 1.0f);
+  double worst = 0.0;
+  for (int k = 0; k < 20000; ++k)
+  {
+    const float x = k == 0 ? 1.0f : u(rng);
+    const float p = float(k % 257);
+    const double ref = std::pow(double(x), double(p));
+    const float got = specularPow(x, p);
+    if (ref < 1e-30)
+      continue; // denormal range: both round to (nearly) nothing
+    const double rel = std::fabs(double(got) - ref) / ref;
+    worst = std::max(worst, rel);
+    ASSERT_LE(rel, double(FLT_EPSILON) * (double(p) + 2.0)) << "x " << x << " p " << p;
+  }
+  EXPECT_EQ(specularPow(0.7f, 0.0f), 1.0f);
+  EXPECT_EQ(specularPow(0.7f, 1.0f), 0.7f);
+  for (const float p : { 0.5f, 2.25f, 300.0f, -1.0f })
+    EXPECT_EQ(specularPow(0.7f, p), powf(0.7f, p)) << p;
+  std::printf("[ specular ] whole exponents 0..256: max relative error against double pow %.3g\n", worst);
 }
 
 TEST(Shading, TwoSidedNormalFacesTheEye)

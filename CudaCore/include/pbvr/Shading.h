@@ -31,6 +31,20 @@ struct ShadingParams
   Light lights[kMaxLights];
 };
 
+/// x^p for x in (0, 1]: by repeated squaring where p is a whole number up to 256 (VTK's
+/// SpecularPower is 1 by default, and usually a whole number), within about p float
+/// epsilons of the power and without powf's library call per lit pixel; powf otherwise.
+PBVR_HOSTDEV inline float specularPow(float x, float p)
+{
+  if (!(p >= 0.0f && p <= 256.0f && p == float(int(p))))
+    return powf(x, p);
+  float r = 1.0f;
+  for (int n = int(p); n > 0; n >>= 1, x *= x)
+    if (n & 1)
+      r *= x;
+  return r;
+}
+
 /// Shaded colour for unit normal n and unit direction toward the eye v. The surface is
 /// lit on the side the eye sees (two-sided lighting): an isosurface has no inside.
 PBVR_HOSTDEV inline glm::vec3 phongShade(const ShadingParams& p, glm::vec3 n, glm::vec3 v)
@@ -49,7 +63,7 @@ PBVR_HOSTDEV inline glm::vec3 phongShade(const ShadingParams& p, glm::vec3 n, gl
     const glm::vec3 r = 2.0f * nl * n - L.direction;
     const float rv = glm::dot(r, v);
     if (rv > 0.0f && p.specular > 0.0f)
-      c += p.specular * powf(rv, p.specularPower) * L.specularColor;
+      c += p.specular * specularPow(rv, p.specularPower) * L.specularColor;
   }
   return glm::clamp(c, 0.0f, 1.0f);
 }
