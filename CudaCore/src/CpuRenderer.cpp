@@ -259,7 +259,6 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   if (st != Status::Ok)
     return st;
   stats.brickBuildMs = stats.bricksRebuilt ? msSince(tb) : 0.0;
-  bricks.updateClearance(float(r.isovalue));
 
   const PredictionKey key = predictionKeyOf(r);
   const size_t n = size_t(r.width) * size_t(r.height);
@@ -322,6 +321,10 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
     return st;
   }
 
+  // Built here, not in prepareFrame: the CUDA backend walks the regions instead.
+  const size_t bricksBefore = bricks.bytes();
+  bricks.updateClearance(float(r.isovalue));
+  stats.bufferBytes += bricks.bytes() - bricksBefore;
   FrameBuffers out;
   out.predictionIn = view.prediction.read();
   out.predictionOut = view.prediction.write();

@@ -246,13 +246,14 @@ void VolumeBricks::updateClearance(float iso)
   // brick takes one more than the least of its 13 neighbours already visited, forward,
   // then of the other 13, backward. With all 26 neighbours one step apart this is exact.
   const glm::ivec3 n = count_;
+  auto index = [&](int x, int y, int z) { return size_t(x + int64_t(n.x) * (y + int64_t(n.y) * z)); };
   auto pass = [&](int dir) {
     const glm::ivec3 first = dir > 0 ? glm::ivec3(0) : n - 1;
     for (int z = first.z; z >= 0 && z < n.z; z += dir)
       for (int y = first.y; y >= 0 && y < n.y; y += dir)
         for (int x = first.x; x >= 0 && x < n.x; x += dir)
         {
-          const size_t at = size_t(x + int64_t(n.x) * (y + int64_t(n.y) * z));
+          const size_t at = index(x, y, z);
           int best = clearance_[at];
           if (best == 0)
             continue;
@@ -267,7 +268,7 @@ void VolumeBricks::updateClearance(float iso)
                 const int qx = x + dir * dx, qy = y + dir * dy, qz = z + dir * dz;
                 if (qx < 0 || qy < 0 || qz < 0 || qx >= n.x || qy >= n.y || qz >= n.z)
                   continue;
-                const int c = clearance_[size_t(qx + int64_t(n.x) * (qy + int64_t(n.y) * qz))] + 1;
+                const int c = clearance_[index(qx, qy, qz)] + 1;
                 best = c < best ? c : best;
               }
           clearance_[at] = uint8_t(best);

@@ -171,10 +171,7 @@ struct CellWalk
     auto before = [&](float tb) { return tb < x || (tb == x && tieFirst); };
     if (!before(tNext[a]))
       return;
-    auto boundaryAt = [&](int j) {
-      const int c = cell[a] + step[a] * j;
-      return (float(c + (step[a] > 0 ? 1 : 0)) - origin[a]) * invDir[a];
-    };
+    auto boundaryAt = [&](int j) { return boundaryT(a, cell[a] + step[a] * j); };
     // k boundaries are crossed: at least one (tested above), and where the second is
     // too, as many as the cell of axis a that holds the ray's point at x is ahead of
     // cell[a], corrected: fewer while the estimate's last is not crossed, more while the
@@ -198,9 +195,12 @@ struct CellWalk
 
   // Each boundary is computed from the origin, not accumulated by adding 1/|d| per
   // cell, so the error does not grow with the length of the walk.
-  PBVR_HOSTDEV float boundaryT(int a) const
+  PBVR_HOSTDEV float boundaryT(int a) const { return boundaryT(a, cell[a]); }
+
+  /// The t at which the walk leaves cell c of axis a.
+  PBVR_HOSTDEV float boundaryT(int a, int c) const
   {
-    const float boundary = float(cell[a] + (step[a] > 0 ? 1 : 0));
+    const float boundary = float(c + (step[a] > 0 ? 1 : 0));
     return (boundary - origin[a]) * invDir[a];
   }
 };

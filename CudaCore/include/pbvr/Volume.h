@@ -116,9 +116,12 @@ struct VolumeView
 
   /// The stored value itself, before widening to Real (int32 and uint32 values above 2^24
   /// do not survive the float conversion; brick ranges must see the exact value).
-  PBVR_HOSTDEV T native(int i, int j, int k) const
+  PBVR_HOSTDEV T native(int i, int j, int k) const { return *address({ i, j, k }); }
+
+  /// Where voxel c is stored.
+  PBVR_FORCEINLINE PBVR_HOSTDEV const T* address(glm::ivec3 c) const
   {
-    return data[int64_t(i) * strides.x + int64_t(j) * strides.y + int64_t(k) * strides.z];
+    return data + (int64_t(c.x) * strides.x + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z);
   }
 
   /// The 8 corner values of cell c (clamped at the faces of the volume).
@@ -126,7 +129,7 @@ struct VolumeView
   {
     // One base offset and three steps (zero on an axis of one voxel) instead of eight
     // three-term offsets: this runs for every cell and every sample.
-    const T* p = data + (int64_t(c.x) * strides.x + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z);
+    const T* p = address(c);
     const int64_t dx = c.x + 1 < dims.x ? strides.x : 0;
     const int64_t dy = c.y + 1 < dims.y ? strides.y : 0;
     const int64_t dz = c.z + 1 < dims.z ? strides.z : 0;
@@ -169,27 +172,35 @@ struct VolumeView
     // Away from the faces, where no sample is clamped, the samples p +- k e lie in the cells
     // c +- k e of p's cell c, at p's own fraction f. The interpolant is linear in the corner
     // values, so each axis' difference of samples is one interpolation of the corners'
-    // differences: 3 interpolations instead of 6 or 12, one cell's offsets for all.
+    // differences: 3 interpolations instead of 6 or 12.
     if (p.x >= float(r) && p.y >= float(r) && p.z >= float(r) && p.x < float(dims.x - 1 - r) &&
       p.y < float(dims.y - 1 - r) && p.z < float(dims.z - 1 - r))
     {
       const glm::ivec3 c(int(p.x), int(p.y), int(p.z));
       const glm::vec3 f = p - glm::vec3(c);
-      const T* base = data + (int64_t(c.x) * strides.x + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z);
-      const int64_t corner[8] = { 0, strides.x, strides.y, strides.x + strides.y, strides.z, strides.x + strides.z,
-        strides.y + strides.z, strides.x + strides.y + strides.z };
+      // The difference of the cells k voxels ahead and behind along axis a, corner by
+      // corner (exact for 8- and 16-bit data, whose values float holds exactly).
+      auto cornerDifference = [&](int a, int k, Real d[8]) {
+        glm::ivec3 e(0);
+        e[a] = k;
+        Real ahead[8], behind[8];
+        cellCorners(c + e, ahead);
+        cellCorners(c - e, behind);
+        for (int i = 0; i < 8; ++i)
+          d[i] = ahead[i] - behind[i];
+      };
       glm::vec<3, Real> g;
       for (int a = 0; a < 3; ++a)
       {
-        const int64_t e = strides[a];
-        Real d[8];
-        for (int k = 0; k < 8; ++k)
+        Real d1[8], d2[8];
+        cornerDifference(a, 1, d1);
+        Real far = Real(0);
+        if (order == 4)
         {
-          const T* q = base + corner[k];
-          d[k] = order == 4 ? Real(8) * difference(q[e], q[-e]) - difference(q[2 * e], q[-2 * e])
-                            : difference(q[e], q[-e]);
+          cornerDifference(a, 2, d2);
+          far = trilinear(d2, f);
         }
-        g[a] = trilinear(d, f) / Real(order == 4 ? 12 : 2) / Real(spacing[a]);
+        g[a] = centralDifference(trilinear(d1, f), far, order) / Real(spacing[a]);
       }
       return g;
     }
@@ -198,24 +209,17 @@ struct VolumeView
     {
       glm::vec3 e(0.0f);
       e[a] = 1.0f;
-      Real d;
-      if (order == 4)
-        d = (-sample(p + 2.0f * e) + Real(8) * sample(p + e) - Real(8) * sample(p - e) + sample(p - 2.0f * e)) /
-          Real(12);
-      else
-        d = (sample(p + e) - sample(p - e)) / Real(2);
-      g[a] = d / Real(spacing[a]);
+      const Real d2 = order == 4 ? sample(p + 2.0f * e) - sample(p - 2.0f * e) : Real(0);
+      g[a] = centralDifference(sample(p + e) - sample(p - e), d2, order) / Real(spacing[a]);
     }
     return g;
   }
 
-  /// a - b for two stored values: exact in int for types narrower than int.
-  PBVR_HOSTDEV static Real difference(T a, T b)
+  /// The central difference of A.2 from the differences of the samples one voxel (d1)
+  /// and two voxels (d2, order 4 only) either side of the point.
+  PBVR_HOSTDEV static Real centralDifference(Real d1, Real d2, int order)
   {
-    if constexpr (sizeof(T) < sizeof(int))
-      return Real(int(a) - int(b));
-    else
-      return Real(a) - Real(b);
+    return order == 4 ? (Real(8) * d1 - d2) / Real(12) : d1 / Real(2);
   }
 
   /// Field samples a gradient of this order costs.
