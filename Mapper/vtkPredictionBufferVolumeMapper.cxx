@@ -575,6 +575,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     : iren                                              ? iren->GetStillUpdateRate()
                                                         : -1.0;
   req.still = stillRate >= 0.0 && win->GetDesiredUpdateRate() <= stillRate;
+  req.interactive = this->PreviewIsovalueChanges && stillRate >= 0.0 && !req.still;
 
   // --- Backend: AUTO takes CUDA where the build has it and a device exists.
   pbvr::Renderer* backend = &in.cpu;
@@ -850,4 +851,5 @@ void vtkPredictionBufferVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "ScalarComponent: " << this->ScalarComponent << "\n";
   os << indent << "MaximumPredictionAngle: " << this->MaximumPredictionAngle << "\n";
   os << indent << "StillUpdateRate: " << this->StillUpdateRate << "\n";
+  os << indent << "PreviewIsovalueChanges: " << this->PreviewIsovalueChanges << "\n";
 }

@@ -282,6 +282,19 @@ public:
   vtkGetMacro(StillUpdateRate, double);
   ///@}
 
+  ///@{
+  /// Preview isovalue changes in interactive renders (default on). A frame whose isovalue
+  /// changed, rendered interactively (the window's desired update rate above the still
+  /// rate, see StillUpdateRate), is drawn by sparse traversal of every ray: 1.5-2x
+  /// faster than the full frame an isovalue change otherwise costs, at sparse
+  /// traversal's accuracy (it may step over parts thinner than a step). The next frame is
+  /// a full one, and so is every still frame; the preview never seeds the prediction.
+  /// Without an interactor and no StillUpdateRate no render is interactive.
+  vtkSetMacro(PreviewIsovalueChanges, bool);
+  vtkGetMacro(PreviewIsovalueChanges, bool);
+  vtkBooleanMacro(PreviewIsovalueChanges, bool);
+  ///@}
+
   /// Statistics of the last frame rendered (in any renderer).
   vtkPredictionBufferFrameStatistics* GetLastFrameStatistics();
 
@@ -334,6 +347,7 @@ protected:
   int CudaBlockSize[2] = { 16, 8 };
   double MaximumPredictionAngle = 30.0;
   double StillUpdateRate = -1.0;
+  bool PreviewIsovalueChanges = true;
 
 private:
   vtkPredictionBufferVolumeMapper(const vtkPredictionBufferVolumeMapper&) = delete;

@@ -475,11 +475,30 @@ def run(args):
             log(f"  frame {f + 1:3d}/{args.frames}  " + "  ".join(f"{n} {m.times[-1]:.1f}" for n, m in modes.items())
                 + f" ms  ({time.time() - started:.0f} s)")
 
-    # Latency of an isovalue change: the first frame after it, same camera.
+    # Latency of an isovalue change: the first frame after it, same camera, rendered as a
+    # dragged slider renders it, interactively (ParaView's rates: the window asks for 5
+    # frames a second, the mapper's still rate is 1). pbvr's frame is then a sparse
+    # preview (PreviewIsovalueChanges), whose accuracy against full's is measured here;
+    # the frame after it, same camera, is the full one a still view gets ("settled").
+    iso_acc = {n: Accuracy() for n in names}
     for m in modes.values():
+        orbit_stats = len(m.stats)
         m.set_iso(iso2)
-        t, w = m.render(cam)
-        m.iso_change = (t, w)
+        m.window.SetDesiredUpdateRate(5.0)
+        if m.mapper is not None:
+            m.mapper.SetStillUpdateRate(1.0)
+        m.iso_change = m.render(cam)
+        m.iso_change_kind = m.kind if m.mapper is not None else None
+        z = m.depth()
+        m.iso_change_image = (z, unproject(cam, z), m.colour())
+        m.iso_settled = m.render(cam)
+        m.iso_settled_kind = m.kind if m.mapper is not None else None
+        del m.stats[orbit_stats:]  # the orbit's figures are the orbit's frames only
+    zref, pref, cref = modes["full"].iso_change_image
+    for n, m in modes.items():
+        z, p, c = m.iso_change_image
+        both = (z < 1.0) & (zref < 1.0)
+        iso_acc[n].add(z < 1.0, zref < 1.0, np.linalg.norm(p[both] - pref[both], axis=-1) / voxel, c, cref)
 
     result = {
         "data": label, "dims": list(image.GetDimensions()),
@@ -500,8 +519,11 @@ def run(args):
         if exact:
             r.update(exact[n].summary("exact_"))
         r["iso_change_ms"], r["iso_change_wall_ms"] = m.iso_change
+        r["iso_settled_ms"], r["iso_settled_wall_ms"] = m.iso_settled
+        r.update({k: v for k, v in iso_acc[n].summary("iso_change_").items() if "psnr" not in k})
         if m.mapper is not None:
-            r["iso_change_frame_kind"] = m.kind
+            r["iso_change_frame_kind"] = m.iso_change_kind
+            r["iso_settled_frame_kind"] = m.iso_settled_kind
         r["peak_rss_mb"] = result["peak_rss_mb"]
         r["rss_added_mb"] = m.rss_setup
         if m.extract_ms is not None:
@@ -555,6 +577,9 @@ def targets(r):
         add("predict / flying-edges frame time (wall)", p["wall_mean_ms"] / md["flying-edges"]["wall_mean_ms"], 1 / 3)
         add("predict / flying-edges isovalue change (wall)",
             p["iso_change_wall_ms"] / md["flying-edges"]["iso_change_wall_ms"], 1 / 3)
+        # The same with the full frame that follows (what a still view costs).
+        add("  the full frame after it (wall)",
+            p["iso_settled_wall_ms"] / md["flying-edges"]["iso_change_wall_ms"], 1 / 3)
     if "vtk-gpu-iso" in md:
         add("predict / vtk-gpu-iso frame time (wall)", p["wall_mean_ms"] / md["vtk-gpu-iso"]["wall_mean_ms"], 1 / 20)
     add("full / predict frame time", md["full"]["mean_ms"] / p["mean_ms"], 3.0, below=False)
@@ -596,6 +621,11 @@ def print_table(r):
         if exact:
             line += f"{fmt(m.get('exact_depth_rmse_vox'), '.4f'):>11}{fmt(m.get('exact_depth_p99_vox'), '.3f'):>10}"
         print(line)
+    p = r["modes"].get("predict")
+    if p and "iso_change_mismatch_pct" in p:
+        print(f"\nisovalue change, predict: {p['iso_change_frame_kind']} {p['iso_change_ms']:.1f} ms (mismatch "
+              f"{p['iso_change_mismatch_pct']:.3f} %, depth p99 {p['iso_change_depth_p99_vox']:.3f} voxels against "
+              f"full's), then {p['iso_settled_frame_kind']} {p['iso_settled_ms']:.1f} ms")
     fe = r["modes"].get("flying-edges")
     if fe:
         print(f"\nflying-edges: extraction {fe['extract_ms']:.1f} ms ({fe['triangles']} triangles), then "

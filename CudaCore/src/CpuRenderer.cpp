@@ -267,7 +267,7 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   const bool hadCamera = view.prediction.lastCamera(lastCamera);
   try
   {
-    plan = view.prediction.beginFrame(key, camera, r.still);
+    plan = view.prediction.beginFrame(key, camera, r.still, r.interactive);
     view.rgba.resize(4 * n);
     view.depth.resize(n);
     view.traversal.resize(n);
@@ -284,6 +284,7 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   params.settings = r.settings;
   params.shading = r.shading;
   params.fullFrame = plan.fullFrame;
+  params.sparseFrame = plan.sparseFrame;
   params.refreshPhase = plan.refreshPhase;
   screenBoxOf(camera.indexToClip, glm::vec3(r.volume.dims - 1), r.width, r.height, params.boxLo, params.boxHi);
   params.motionRadius = !plan.fullFrame && hadCamera ? screenMotionPixels(lastCamera.indexToClip, camera.indexToClip,

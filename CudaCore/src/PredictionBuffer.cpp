@@ -19,6 +19,7 @@ const char* toString(InvalidationReason r)
     case InvalidationReason::Settings: return "traversal settings changed";
     case InvalidationReason::CameraJump: return "camera turned too far";
     case InvalidationReason::Requested: return "invalidation requested";
+    case InvalidationReason::Preview: return "after a sparse preview";
   }
   return "unknown";
 }
@@ -32,6 +33,7 @@ const char* toString(FrameKind k)
     case FrameKind::FullStill: return "full (still camera)";
     case FrameKind::FullInvalidated: return "full (no prediction)";
     case FrameKind::FullDisabled: return "full (prediction off)";
+    case FrameKind::SparsePreview: return "sparse (isovalue preview)";
   }
   return "unknown";
 }
@@ -74,10 +76,13 @@ void PredictionBuffer::invalidate(InvalidationReason reason)
   pending_ = reason;
 }
 
-FramePlan PredictionBuffer::beginFrame(const PredictionKey& key, const Camera& camera, bool still)
+FramePlan PredictionBuffer::beginFrame(
+  const PredictionKey& key, const Camera& camera, bool still, bool interactive)
 {
   InvalidationReason reason = pending_;
-  if (reason == InvalidationReason::None && hasKey_)
+  // After a preview the key is still compared: the next isovalue of a dragged slider is
+  // an isovalue change, and may be previewed in turn.
+  if ((reason == InvalidationReason::None || reason == InvalidationReason::Preview) && hasKey_)
   {
     if (key.width != key_.width || key.height != key_.height)
       reason = InvalidationReason::Viewport;
@@ -112,7 +117,12 @@ FramePlan PredictionBuffer::beginFrame(const PredictionKey& key, const Camera& c
   const bool sameCamera = hasCamera_ && nearlyEqual(camera.indexToClip, lastCamera_.indexToClip);
   FramePlan plan;
   plan.invalidation = reason;
-  if (reason != InvalidationReason::None)
+  // Only an isovalue change: the case of a slider dragged through values, where a full
+  // frame per value is the latency the user feels. The reference (prediction off) and
+  // a still render stay exact.
+  if (reason == InvalidationReason::Isovalue && interactive && !still && key.settings.predictionEnabled)
+    plan.kind = FrameKind::SparsePreview;
+  else if (reason != InvalidationReason::None)
     plan.kind = FrameKind::FullInvalidated;
   else if (!key.settings.predictionEnabled)
     plan.kind = FrameKind::FullDisabled;
@@ -124,6 +134,7 @@ FramePlan PredictionBuffer::beginFrame(const PredictionKey& key, const Camera& c
   else
     plan.kind = FrameKind::Predicted;
   plan.fullFrame = plan.kind != FrameKind::Predicted;
+  plan.sparseFrame = plan.kind == FrameKind::SparsePreview;
   if (!plan.fullFrame && key.settings.refreshMode == RefreshMode::Rolling)
   {
     // Modulo alpha here too: alpha may have shrunk since the phase was counted.
@@ -137,7 +148,7 @@ FramePlan PredictionBuffer::beginFrame(const PredictionKey& key, const Camera& c
   lastViewDir_ = dir;
   hasCamera_ = true;
   lastFull_ = plan.fullFrame;
-  pending_ = InvalidationReason::None;
+  pending_ = plan.sparseFrame ? InvalidationReason::Preview : InvalidationReason::None;
   return plan;
 }
 

@@ -174,6 +174,26 @@ TEST(CudaRenderer, ReprojectedOrbitAgreesWithCpu)
   expectOrbitAgrees(*gpu, Scene::torus(), 25, 128, Predictor::Reprojection);
 }
 
+// An interactive isovalue change is a sparse preview on the device too, then full.
+TEST(CudaRenderer, IsovaluePreviewAgreesWithCpu)
+{
+  PBVR_CUDA_RENDERER(gpu);
+  const Scene s = Scene::torus();
+  Pair p;
+  for (int f = 0; f < 4; ++f)
+  {
+    FrameRequest r = s.request(f, 128);
+    r.interactive = true;
+    r.isovalue = f < 2 ? s.iso : s.iso + 1.5;
+    const test::Agreement a = renderBoth(*gpu, p, r);
+    const FrameKind want[] = { FrameKind::FullInvalidated, FrameKind::Predicted, FrameKind::SparsePreview,
+      FrameKind::FullInvalidated };
+    EXPECT_EQ(p.gpuStats.kind, want[f]) << "frame " << f;
+    EXPECT_TRUE(test::within(a, f == 1 ? test::kOrbitLimits : test::kFullFrameLimits)) << "frame " << f << ": "
+                                                                                        << test::toString(a);
+  }
+}
+
 TEST(CudaRenderer, HeadsqOrbitAgreesWithCpu)
 {
   PBVR_CUDA_RENDERER(gpu);

@@ -5,8 +5,8 @@
 // settings (every traversal setting over its range), camera (perspective or parallel,
 // inside or outside the volume, near and far planes anywhere) and image size (1 to 40),
 // then a short sequence of frames with small, zero and huge turns, isovalue changes and
-// resizes. The same case runs under googletest (FuzzTest.cpp, seeded) and libFuzzer
-// (FuzzTarget.cpp).
+// resizes, rendered interactively (isovalue changes previewed) or not. The same case runs
+// under googletest (FuzzTest.cpp, seeded) and libFuzzer (FuzzTarget.cpp).
 //
 // Invariants checked on every frame:
 //  - the frame renders (Status::Ok) and is valid (frameViolations: depth finite in
@@ -212,6 +212,7 @@ inline std::string runCase(const uint8_t* data, size_t size, Coverage* coverage 
   s.refinementIterations = in.pick(11);
   s.normalOrder = in.pick(2) ? 4 : 2;
   s.intersectionMode = in.pick(2) ? IntersectionMode::Exact : IntersectionMode::Linear;
+  r.interactive = in.pick(2) != 0; // its isovalue changes are sparse previews
   r.shading.lightCount = in.pick(3);
   for (int k = 0; k < r.shading.lightCount; ++k)
     r.shading.lights[k].direction =

@@ -206,6 +206,63 @@ TEST(Prediction, AFullFrameEveryAlphaFramesAndOnStillCameras)
   EXPECT_EQ(pb.beginFrame(predictionKeyOf(off), cameraOf(off), false).kind, FrameKind::FullDisabled);
 }
 
+// An isovalue change in an interactive render is a sparse preview; the frame after it is
+// full (its hits are not trusted as predictions) unless the isovalue moved again; a
+// still render, a render that is not interactive, the reference (prediction off) and
+// any other change stay full.
+TEST(Prediction, AnInteractiveIsovalueChangeIsASparsePreviewAndTheNextFrameFull)
+{
+  const Scene s;
+  PredictionBuffer pb;
+  auto plan = [&](double degrees, double iso, bool still, bool interactive, bool predict = true) {
+    FrameRequest r = s.request(degrees);
+    r.isovalue = iso;
+    r.settings.predictionEnabled = predict;
+    const FramePlan p = pb.beginFrame(predictionKeyOf(r), cameraOf(r), still, interactive);
+    std::fill(pb.write(), pb.write() + 48 * 48, 12.0f); // every pixel hit
+    pb.endFrame();
+    return p;
+  };
+  EXPECT_EQ(plan(0.0, 0.5, false, true).kind, FrameKind::FullInvalidated); // first frame
+  EXPECT_EQ(plan(0.5, 0.5, false, true).kind, FrameKind::Predicted);
+  FramePlan p = plan(1.0, 0.6, false, true);
+  EXPECT_EQ(p.kind, FrameKind::SparsePreview);
+  EXPECT_EQ(p.invalidation, InvalidationReason::Isovalue);
+  EXPECT_TRUE(p.fullFrame && p.sparseFrame);
+  // A slider dragged on: each new isovalue is previewed.
+  EXPECT_EQ(plan(1.0, 0.7, false, true).kind, FrameKind::SparsePreview);
+  // It stops: the same camera and isovalue, still interactive, get a full frame whose
+  // buffer holds no information from the preview.
+  p = plan(1.0, 0.7, false, true);
+  EXPECT_EQ(p.kind, FrameKind::FullInvalidated);
+  EXPECT_EQ(p.invalidation, InvalidationReason::Preview);
+  EXPECT_FALSE(p.sparseFrame);
+  EXPECT_EQ(plan(1.5, 0.7, false, true).kind, FrameKind::Predicted);
+  // A preview, then a rotation: full, then predicted again.
+  EXPECT_EQ(plan(2.0, 0.6, false, true).kind, FrameKind::SparsePreview);
+  FrameRequest r = s.request(2.5);
+  r.isovalue = 0.6;
+  p = pb.beginFrame(predictionKeyOf(r), cameraOf(r), false, true);
+  EXPECT_EQ(p.kind, FrameKind::FullInvalidated);
+  EXPECT_TRUE(std::all_of(pb.read(), pb.read() + 48 * 48, [](float v) { return v == kNoInfo; }));
+  pb.endFrame();
+  EXPECT_EQ(plan(3.0, 0.6, false, true).kind, FrameKind::Predicted);
+  // Not interactive, or still: full.
+  EXPECT_EQ(plan(3.5, 0.5, false, false).kind, FrameKind::FullInvalidated);
+  EXPECT_EQ(plan(4.0, 0.5, false, true).kind, FrameKind::Predicted);
+  EXPECT_EQ(plan(4.0, 0.6, true, true).kind, FrameKind::FullInvalidated);
+  // Another change while interactive (here the data): full.
+  FrameRequest d = s.request(4.5);
+  d.isovalue = 0.6;
+  d.dataVersion = 9;
+  EXPECT_EQ(pb.beginFrame(predictionKeyOf(d), cameraOf(d), false, true).kind, FrameKind::FullInvalidated);
+  pb.endFrame();
+  // The reference, prediction off: full whatever the render.
+  EXPECT_EQ(plan(5.0, 0.6, false, true, false).kind, FrameKind::FullInvalidated); // settings
+  EXPECT_EQ(plan(5.5, 0.5, false, true, false).kind, FrameKind::FullInvalidated);
+  EXPECT_EQ(plan(6.0, 0.5, false, true, false).kind, FrameKind::FullDisabled);
+}
+
 // Rolling refresh: consecutive predicted frames take the phases 0..alpha-1 in turn, and a
 // change of alpha (which invalidates the buffer) never leaves a phase no pixel has: after 7
 // predicted frames of alpha 10 and a switch to 4, the next 4 predicted frames take each of

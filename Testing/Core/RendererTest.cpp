@@ -312,6 +312,54 @@ TEST(Renderer, StatisticsAccountForEveryPixel)
   EXPECT_GT(frames[1].stats.bricksSkipped, 0u);
 }
 
+// An interactive isovalue change (FrameKind::SparsePreview) is the sparse-only frame of
+// the new isovalue, to the bit, with no full traversal; the frame after it, interactive
+// still, is the full traversal's, to the bit.
+TEST(Renderer, AnInteractiveIsovalueChangeIsTheSparseFrameThenTheFullOne)
+{
+  const SphereScene s;
+  auto render = [](CpuRenderer& cpu, VolumeBricks& b, View& v, const FrameRequest& r, Frame& f) {
+    ASSERT_EQ(cpu.render(r, b, v, f.stats), Status::Ok);
+    f.rgba = v.rgba;
+    f.depth = v.depth;
+  };
+  CpuRenderer cpu(2);
+  VolumeBricks bricks;
+  View view;
+  Frame f0, f1, preview, after;
+  FrameRequest r = s.request(0.0);
+  r.interactive = true;
+  render(cpu, bricks, view, r, f0);
+  r = s.request(1.0);
+  r.interactive = true;
+  render(cpu, bricks, view, r, f1);
+  ASSERT_EQ(f1.stats.kind, FrameKind::Predicted);
+  r.isovalue = s.radius + 2.5;
+  render(cpu, bricks, view, r, preview);
+  EXPECT_EQ(preview.stats.kind, FrameKind::SparsePreview);
+  EXPECT_EQ(preview.stats.pixels[int(TraversalKind::Full)], 0u);
+  EXPECT_GT(preview.stats.pixels[int(TraversalKind::Sparse)], 1000u);
+  render(cpu, bricks, view, r, after);
+  EXPECT_EQ(after.stats.kind, FrameKind::FullInvalidated);
+  EXPECT_EQ(after.stats.invalidation, InvalidationReason::Preview);
+
+  Frame sparse, full;
+  FrameRequest sr = r;
+  sr.interactive = false;
+  sr.settings.sparseOnly = true;
+  CpuRenderer one(1);
+  VolumeBricks b1, b2;
+  View v1, v2;
+  render(one, b1, v1, sr, sparse);
+  sr.settings.sparseOnly = false;
+  render(one, b2, v2, sr, full);
+  EXPECT_EQ(preview.rgba, sparse.rgba);
+  EXPECT_EQ(preview.depth, sparse.depth);
+  EXPECT_EQ(after.rgba, full.rgba);
+  EXPECT_EQ(after.depth, full.depth);
+  EXPECT_LT(preview.stats.samples + preview.stats.cells, full.stats.samples + full.stats.cells);
+}
+
 TEST(Renderer, BadInputGivesAStatusAndABlankFrameThenRecovers)
 {
   const SphereScene s;

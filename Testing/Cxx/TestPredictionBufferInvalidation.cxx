@@ -156,5 +156,60 @@ int TestPredictionBufferInvalidation(int, char*[])
     state.Size[1] = 200;
   });
   check("KappaMax", "traversal settings changed", [&] { state.KappaMax = 0.6; });
+
+  // An isovalue change in an interactive render (ParaView's rates: the window asks for
+  // 5 frames a second, still is 1 or below) is a sparse preview: sparse-only's first
+  // frame of the new state. The next one, interactive still, is the full frame, and the
+  // one after it predicted. With PreviewIsovalueChanges off, or in a still render, the
+  // change is a full frame.
+  scene.Mapper->SetStillUpdateRate(1.0);
+  scene.Window->SetDesiredUpdateRate(5.0);
+  auto expect = [&](const char* what, const char* kind, const char* reason, bool sparseOnly) {
+    vtkPredictionBufferFrameStatistics* st = scene.Mapper->GetLastFrameStatistics();
+    const std::string gotKind = st->GetFrameKind(), gotReason = st->GetInvalidationReason();
+    const Frame got = Grab(scene);
+    IsoScene fresh(image, state.Isovalue);
+    state.Apply(fresh);
+    fresh.Mapper->SetSparseOnly(sparseOnly);
+    fresh.Renderer->GetActiveCamera()->DeepCopy(scene.Renderer->GetActiveCamera());
+    fresh.Window->Render();
+    const Frame want = Grab(fresh);
+    int colourDiff = got.Colour.size() == want.Colour.size() ? 0 : 256;
+    for (size_t i = 0; colourDiff < 256 && i < got.Colour.size(); ++i)
+      colourDiff = std::max(colourDiff, std::abs(int(got.Colour[i]) - int(want.Colour[i])));
+    float depthDiff = 0.0f;
+    for (size_t i = 0; i < got.Depth.size() && i < want.Depth.size(); ++i)
+      depthDiff = std::max(depthDiff, std::abs(got.Depth[i] - want.Depth[i]));
+    std::printf("%-22s reason \"%s\", kind \"%s\"; against a new %s mapper: colour %d, depth %g\n", what,
+      gotReason.c_str(), gotKind.c_str(), sparseOnly ? "sparse-only" : "full", colourDiff, double(depthDiff));
+    if (gotKind != kind || gotReason != reason || colourDiff > 1 || depthDiff > 1.0f / 16777215.0f * 1.01f)
+    {
+      std::cerr << what << ": expected kind \"" << kind << "\", reason \"" << reason << "\" and the image of a new "
+                << (sparseOnly ? "sparse-only" : "full") << " mapper.\n";
+      failed = 1;
+    }
+  };
+  Turn(scene, state);
+  Turn(scene, state);
+  state.Isovalue = 500.0;
+  Turn(scene, state);
+  expect("interactive isovalue", "sparse (isovalue preview)", "isovalue changed", true);
+  Turn(scene, state);
+  expect("after the preview", "full (no prediction)", "after a sparse preview", false);
+  if (!Turn(scene, state))
+  {
+    std::cerr << "the frame after the preview's full frame was not predicted.\n";
+    failed = 1;
+  }
+  scene.Mapper->PreviewIsovalueChangesOff();
+  state.Isovalue = 1150.0;
+  Turn(scene, state);
+  expect("preview off", "full (no prediction)", "isovalue changed", false);
+  scene.Mapper->PreviewIsovalueChangesOn();
+  scene.Window->SetDesiredUpdateRate(0.5);
+  Turn(scene, state);
+  state.Isovalue = 500.0;
+  Turn(scene, state);
+  expect("still render", "full (no prediction)", "isovalue changed", false);
   return failed;
 }

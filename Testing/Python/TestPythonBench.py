@@ -60,8 +60,15 @@ check(pred["frame_kinds"].get("predicted", 0) >= frames - 3, f"predict predicts 
 check(pred["pixels_by_kind"]["local"] > 0, "predict uses local traversal")
 check(pred["mismatch_pct"] < 3.0, f"predict mismatch {pred['mismatch_pct']:.3f} % < 3 %")
 check(0.5 < pred["ssim"] < 1.0, f"predict SSIM {pred['ssim']:.4f} in (0.5, 1)")
-check(pred["iso_change_frame_kind"].startswith("full"),
-      f"the frame after an isovalue change is a full frame: {pred['iso_change_frame_kind']}")
+check(pred["iso_change_frame_kind"] == "sparse (isovalue preview)" and pred["iso_settled_frame_kind"].startswith("full"),
+      f"an interactive isovalue change is a sparse preview, then a full frame: {pred['iso_change_frame_kind']}, "
+      f"{pred['iso_settled_frame_kind']}")
+check(full["iso_change_frame_kind"].startswith("full") and full["iso_change_mismatch_pct"] == 0,
+      f"full's isovalue change stays full (the reference): {full['iso_change_frame_kind']}")
+check(0 <= pred["iso_change_mismatch_pct"] < 3.0 and pred["iso_change_depth_p99_vox"] >= 0
+      and abs(pred["iso_change_mismatch_pct"] - sparse["iso_change_mismatch_pct"]) < 1e-9,
+      f"the preview is measured against full's frame, and is sparse-only's: mismatch "
+      f"{pred['iso_change_mismatch_pct']:.3f} % (sparse-only {sparse['iso_change_mismatch_pct']:.3f} %)")
 check(pred["buffer_bytes"] >= 2 * 4 * size * size, f"predict's buffers hold at least two float prediction images: {pred['buffer_bytes']}")
 paper = modes["predict-paper"]
 check(paper["frame_kinds"].get("full (periodic refresh)", 0) == 0 and paper["pixels_by_kind"]["kept_miss"] == 0,
@@ -71,8 +78,8 @@ check(r["sample_ns"] > 0 and all(m["limit_ratio"] > 0 for m in modes.values() if
       and "limit_ratio" in pred and "limit_ratio" not in modes["flying-edges"],
       f"one sample costs {r['sample_ns']:.1f} ns; every pbvr mode has a limit_ratio (predict {pred['limit_ratio']:.2f})")
 names = [t["target"] for t in r["targets"]]
-check(len(names) == 9 and all(isinstance(t["met"], bool) for t in r["targets"]),
-      f"the 9 targets of the issue are evaluated: {names}")
+check(len(names) == 10 and all(isinstance(t["met"], bool) for t in r["targets"]),
+      f"the 9 targets of the issue, and the isovalue change's full frame, are evaluated: {names}")
 spikes = next(t for t in r["targets"] if t["target"].startswith("predict p95"))
 check(abs(spikes["value"] - pred["p95_ms"] / pred["mean_ms"]) < 1e-12, "the spike target is p95 / mean of predict")
 fe = modes["flying-edges"]

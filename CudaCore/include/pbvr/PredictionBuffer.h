@@ -20,7 +20,8 @@ enum class InvalidationReason : uint8_t
   Viewport,
   Settings,
   CameraJump, ///< the view turned further than the prediction can follow
-  Requested   ///< invalidate() called by the owner
+  Requested,  ///< invalidate() called by the owner
+  Preview     ///< the last frame was a SparsePreview, whose hits are not trusted
 };
 
 enum class FrameKind : uint8_t
@@ -29,7 +30,11 @@ enum class FrameKind : uint8_t
   FullPeriodic,    ///< every alpha-th frame (4.4), RefreshMode::Periodic
   FullStill,       ///< the camera did not move (4.2)
   FullInvalidated, ///< the buffer holds no information
-  FullDisabled     ///< prediction switched off
+  FullDisabled,    ///< prediction switched off
+  /// An isovalue change in an interactive render: sparse traversal of every ray, for a
+  /// quick picture while the isovalue moves. Its hits do not seed the prediction: the
+  /// next frame is full (reason Preview), a still one as always.
+  SparsePreview
 };
 
 const char* toString(InvalidationReason r);
@@ -47,7 +52,8 @@ struct PredictionKey
 
 struct FramePlan
 {
-  bool fullFrame = true;
+  bool fullFrame = true;  ///< no pixel reads the prediction
+  bool sparseFrame = false; ///< FrameKind::SparsePreview: every ray by sparse traversal
   int refreshPhase = -1; ///< rolling refresh: the phase whose pixels are fully traversed, or -1
   FrameKind kind = FrameKind::FullInvalidated;
   InvalidationReason invalidation = InvalidationReason::None;
@@ -61,8 +67,9 @@ public:
   float maxPredictionAngleDeg = 30.0f;
 
   /// Plans the next frame: resizes and invalidates as the key demands, then chooses a
-  /// full or predicted frame. `still` forces a full frame (the interactor's still render).
-  FramePlan beginFrame(const PredictionKey& key, const Camera& camera, bool still);
+  /// full or predicted frame. `still` forces a full frame (the interactor's still render);
+  /// `interactive` (an interactive render) lets an isovalue change be a SparsePreview.
+  FramePlan beginFrame(const PredictionKey& key, const Camera& camera, bool still, bool interactive = false);
   /// Swaps the halves: what was written becomes what the next frame reads.
   void endFrame();
   /// Resets every pixel to "no information".

@@ -27,6 +27,7 @@ struct FrameRequest
   TraversalSettings settings;
   ShadingParams shading;
   bool still = false;                   ///< still render: full traversal
+  bool interactive = false;             ///< interactive render: an isovalue change is a SparsePreview
   const float* opaqueDepth = nullptr;   ///< width x height window depths, or null
 };
 
