@@ -95,6 +95,9 @@ def parse(argv=None):
                    help="an extra pbvr mode: the predict defaults with these mapper settings, "
                    "e.g. kappa-hi:KappaMin=1,KappaMax=2 (repeatable)")
     p.add_argument("--threads", type=int, default=0, help="threads of every pbvr mode (0: all cores)")
+    p.add_argument("--iso-changes", type=int, default=5,
+                   help="isovalue changes measured, to iso2 and back in turn (odd: ends at iso2); "
+                        "the latency is their median")
     p.add_argument("--exact-every", type=int, default=5,
                    help="analytic fields: compare with the exact surface every this many frames")
     p.add_argument("--json", help="write the results here")
@@ -480,32 +483,41 @@ def run(args):
     # frames a second, the mapper's still rate is 1). pbvr's frame is then a sparse
     # preview (PreviewIsovalueChanges), whose accuracy against full's is measured here;
     # the frame after it, same camera, is the full one a still view gets ("settled").
+    # One frame's time is noisy on a shared machine, so the isovalue goes to iso2 and back
+    # --iso-changes times, the modes in turn, and each latency is the median.
     iso_acc = {n: Accuracy() for n in names}
     for m in modes.values():
-        orbit_stats = len(m.stats)
-        m.set_iso(iso2)
         m.window.SetDesiredUpdateRate(5.0)
         if m.mapper is not None:
             m.mapper.SetStillUpdateRate(1.0)
-        m.iso_change = m.render(cam)
-        m.iso_change_kind = m.kind if m.mapper is not None else None
-        z = m.depth()
-        m.iso_change_image = (z, unproject(cam, z), m.colour())
-        m.iso_settled = m.render(cam)
-        m.iso_settled_kind = m.kind if m.mapper is not None else None
-        del m.stats[orbit_stats:]  # the orbit's figures are the orbit's frames only
-    zref, pref, cref = modes["full"].iso_change_image
-    for n, m in modes.items():
-        z, p, c = m.iso_change_image
-        both = (z < 1.0) & (zref < 1.0)
-        iso_acc[n].add(z < 1.0, zref < 1.0, np.linalg.norm(p[both] - pref[both], axis=-1) / voxel, c, cref)
+        m.orbit_stats, m.iso_changes, m.iso_settles = len(m.stats), [], []
+    changes = max(1, args.iso_changes) | 1
+    for c in range(changes):
+        value = iso2 if c % 2 == 0 else iso
+        for m in modes.values():
+            m.set_iso(value)
+            m.iso_changes.append(m.render(cam))
+            m.iso_change_kind = m.kind if m.mapper is not None else None
+            z = m.depth()
+            m.iso_change_image = (z, unproject(cam, z), m.colour())
+            m.iso_settles.append(m.render(cam))
+            m.iso_settled_kind = m.kind if m.mapper is not None else None
+        zref, pref, cref = modes["full"].iso_change_image
+        for n, m in modes.items():
+            z, p, col = m.iso_change_image
+            both = (z < 1.0) & (zref < 1.0)
+            iso_acc[n].add(z < 1.0, zref < 1.0, np.linalg.norm(p[both] - pref[both], axis=-1) / voxel, col, cref)
+    for m in modes.values():
+        m.iso_change = tuple(float(np.median([x[k] for x in m.iso_changes])) for k in (0, 1))
+        m.iso_settled = tuple(float(np.median([x[k] for x in m.iso_settles])) for k in (0, 1))
+        del m.stats[m.orbit_stats:]  # the orbit's figures are the orbit's frames only
 
     result = {
         "data": label, "dims": list(image.GetDimensions()),
         "scalar_type": image.GetPointData().GetScalars().GetDataTypeAsString(),
         "native_bytes": int(image.GetPointData().GetScalars().GetNumberOfValues()
                             * image.GetPointData().GetScalars().GetDataTypeSize()),
-        "iso": iso, "iso2": iso2, "size": args.size, "frames": args.frames,
+        "iso": iso, "iso2": iso2, "iso_changes": changes, "size": args.size, "frames": args.frames,
         "dtheta": args.dtheta, "axis": args.axis, "threads": args.threads, "voxel": voxel,
         "machine": f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cores",
         "commit": commit(), "command": " ".join(["./pbvr", "bench"] + sys.argv[1:]),
@@ -520,6 +532,7 @@ def run(args):
             r.update(exact[n].summary("exact_"))
         r["iso_change_ms"], r["iso_change_wall_ms"] = m.iso_change
         r["iso_settled_ms"], r["iso_settled_wall_ms"] = m.iso_settled
+        r["iso_change_walls_ms"] = [round(x[1], 3) for x in m.iso_changes]
         r.update({k: v for k, v in iso_acc[n].summary("iso_change_").items() if "psnr" not in k})
         if m.mapper is not None:
             r["iso_change_frame_kind"] = m.iso_change_kind

@@ -63,6 +63,9 @@ check(0.5 < pred["ssim"] < 1.0, f"predict SSIM {pred['ssim']:.4f} in (0.5, 1)")
 check(pred["iso_change_frame_kind"] == "sparse (isovalue preview)" and pred["iso_settled_frame_kind"].startswith("full"),
       f"an interactive isovalue change is a sparse preview, then a full frame: {pred['iso_change_frame_kind']}, "
       f"{pred['iso_settled_frame_kind']}")
+walls = sorted(pred["iso_change_walls_ms"])
+check(r["iso_changes"] == 5 and len(walls) == 5 and abs(pred["iso_change_wall_ms"] - walls[2]) < 1e-3,
+      f"the isovalue change's latency is the median of {r['iso_changes']} changes: {walls}")
 check(full["iso_change_frame_kind"].startswith("full") and full["iso_change_mismatch_pct"] == 0,
       f"full's isovalue change stays full (the reference): {full['iso_change_frame_kind']}")
 check(0 <= pred["iso_change_mismatch_pct"] < 3.0 and pred["iso_change_depth_p99_vox"] >= 0
