@@ -285,10 +285,10 @@ public:
   ///@{
   /// Preview isovalue changes in interactive renders (default on). A frame whose isovalue
   /// changed, rendered interactively (the window's desired update rate above the still
-  /// rate, see StillUpdateRate), is drawn by sparse traversal of every ray: 1.3-1.7x
+  /// rate, see StillUpdateRate), is drawn by sparse traversal of every ray: 1.5-1.7x
   /// faster than the full frame an isovalue change otherwise costs, at sparse
-  /// traversal's accuracy: it may step over parts thinner than a step (in the bench 0.04-
-  /// 1.4 % of the pixels differ from the full frame's, engine and headsq). The next frame is
+  /// traversal's accuracy: it may step over parts thinner than a step (on engine and
+  /// headsq, 0.04-1.3 % of its pixels differed from the full frame's). The next frame is
   /// a full one, and so is every still frame; the preview never seeds the prediction.
   /// Without an interactor and no StillUpdateRate no render is interactive.
   vtkSetMacro(PreviewIsovalueChanges, bool);
