@@ -258,7 +258,7 @@ TEST(Prediction, AnInteractiveIsovalueChangeIsASparsePreviewAndTheNextFrameFull)
   EXPECT_EQ(pb.beginFrame(predictionKeyOf(d), cameraOf(d), false, true).kind, FrameKind::FullInvalidated);
   pb.endFrame();
   // The reference, prediction off: full whatever the render.
-  EXPECT_EQ(plan(5.0, 0.6, false, true, false).kind, FrameKind::FullInvalidated); // settings
+  EXPECT_EQ(plan(5.0, 0.6, false, true, false).kind, FrameKind::FullInvalidated); // data, settings
   EXPECT_EQ(plan(5.5, 0.5, false, true, false).kind, FrameKind::FullInvalidated);
   EXPECT_EQ(plan(6.0, 0.5, false, true, false).kind, FrameKind::FullDisabled);
 }
