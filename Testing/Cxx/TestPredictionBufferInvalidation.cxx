@@ -50,6 +50,49 @@ Frame Grab(IsoScene& s)
   return { ReadColour(s.Renderer), ReadDepth(s.Renderer) };
 }
 
+// The last frame of `s` against the first frame of a new mapper given the same state and
+// camera (sparse-only if asked).
+struct Difference
+{
+  bool SameSize = false;
+  int Colour = 0;          // largest difference of a colour value
+  size_t ColourValues = 0; // values that differ
+  float Depth = 0.0f;      // largest difference of a window depth
+  size_t DepthPixels = 0;  // pixels whose depth differs
+
+  // Two renders of the same traversal and state: the same arithmetic, so equal up to one
+  // step of 8-bit colour and of the 24-bit depth buffer.
+  bool Same() const { return this->SameSize && this->Colour <= 1 && this->Depth <= 1.0f / 16777215.0f * 1.01f; }
+};
+
+Difference AgainstNewMapper(vtkImageData* image, const State& state, IsoScene& s, bool sparseOnly = false)
+{
+  const Frame got = Grab(s);
+  IsoScene fresh(image, state.Isovalue);
+  state.Apply(fresh);
+  fresh.Mapper->SetSparseOnly(sparseOnly);
+  fresh.Renderer->GetActiveCamera()->DeepCopy(s.Renderer->GetActiveCamera());
+  fresh.Window->Render();
+  const Frame want = Grab(fresh);
+  Difference d;
+  d.SameSize = got.Colour.size() == want.Colour.size() && got.Depth.size() == want.Depth.size();
+  if (!d.SameSize)
+    return d;
+  for (size_t i = 0; i < got.Colour.size(); ++i)
+  {
+    const int c = std::abs(int(got.Colour[i]) - int(want.Colour[i]));
+    d.Colour = std::max(d.Colour, c);
+    d.ColourValues += c != 0;
+  }
+  for (size_t i = 0; i < got.Depth.size(); ++i)
+  {
+    const float z = std::abs(got.Depth[i] - want.Depth[i]);
+    d.Depth = std::max(d.Depth, z);
+    d.DepthPixels += z != 0.0f;
+  }
+  return d;
+}
+
 // Turns the camera by one degree, applies the state and renders. True when the frame
 // was predicted.
 bool Turn(IsoScene& s, const State& state)
@@ -86,36 +129,10 @@ int TestPredictionBufferInvalidation(int, char*[])
     Turn(scene, state);
     vtkPredictionBufferFrameStatistics* st = scene.Mapper->GetLastFrameStatistics();
     const std::string gotReason = st->GetInvalidationReason(), gotKind = st->GetFrameKind();
-    const Frame got = Grab(scene);
-
-    IsoScene fresh(image, state.Isovalue);
-    state.Apply(fresh);
-    fresh.Renderer->GetActiveCamera()->DeepCopy(scene.Renderer->GetActiveCamera());
-    fresh.Window->Render();
-    const Frame want = Grab(fresh);
-
-    int colourDiff = 0;
-    float depthDiff = 0.0f;
-    size_t colourPixels = 0, depthPixels = 0;
-    const bool sameSize = got.Colour.size() == want.Colour.size() && got.Depth.size() == want.Depth.size();
-    if (sameSize)
-    {
-      for (size_t i = 0; i < got.Colour.size(); ++i)
-      {
-        const int d = std::abs(int(got.Colour[i]) - int(want.Colour[i]));
-        colourDiff = std::max(colourDiff, d);
-        colourPixels += d != 0;
-      }
-      for (size_t i = 0; i < got.Depth.size(); ++i)
-      {
-        const float d = std::abs(got.Depth[i] - want.Depth[i]);
-        depthDiff = std::max(depthDiff, d);
-        depthPixels += d != 0.0f;
-      }
-    }
+    const Difference d = AgainstNewMapper(image, state, scene);
     std::printf("%-22s reason \"%s\", kind \"%s\"; against a new mapper: max colour difference %d (%zu values), "
                 "max depth difference %g (%zu pixels)\n",
-      what, gotReason.c_str(), gotKind.c_str(), colourDiff, colourPixels, double(depthDiff), depthPixels);
+      what, gotReason.c_str(), gotKind.c_str(), d.Colour, d.ColourValues, double(d.Depth), d.DepthPixels);
 
     if (gotReason != reason || gotKind != "full (no prediction)")
     {
@@ -123,12 +140,11 @@ int TestPredictionBufferInvalidation(int, char*[])
                 << "\" and \"full (no prediction)\".\n";
       failed = 1;
     }
-    // Both frames are full traversals of the same state: the same arithmetic, so equal
-    // up to one step of 8-bit colour and of the 24-bit depth buffer.
-    if (!sameSize || colourDiff > 1 || depthDiff > 1.0f / 16777215.0f * 1.01f)
+    // Both frames are full traversals of the same state.
+    if (!d.Same())
     {
-      std::cerr << what << ": the frame differs from a new mapper's (sizes " << (sameSize ? "equal" : "differ")
-                << ", colour " << colourDiff << ", depth " << depthDiff << ").\n";
+      std::cerr << what << ": the frame differs from a new mapper's (sizes " << (d.SameSize ? "equal" : "differ")
+                << ", colour " << d.Colour << ", depth " << d.Depth << ").\n";
       failed = 1;
     }
     // The prediction comes back on the next turn.
@@ -167,22 +183,10 @@ int TestPredictionBufferInvalidation(int, char*[])
   auto expect = [&](const char* what, const char* kind, const char* reason, bool sparseOnly) {
     vtkPredictionBufferFrameStatistics* st = scene.Mapper->GetLastFrameStatistics();
     const std::string gotKind = st->GetFrameKind(), gotReason = st->GetInvalidationReason();
-    const Frame got = Grab(scene);
-    IsoScene fresh(image, state.Isovalue);
-    state.Apply(fresh);
-    fresh.Mapper->SetSparseOnly(sparseOnly);
-    fresh.Renderer->GetActiveCamera()->DeepCopy(scene.Renderer->GetActiveCamera());
-    fresh.Window->Render();
-    const Frame want = Grab(fresh);
-    int colourDiff = got.Colour.size() == want.Colour.size() ? 0 : 256;
-    for (size_t i = 0; colourDiff < 256 && i < got.Colour.size(); ++i)
-      colourDiff = std::max(colourDiff, std::abs(int(got.Colour[i]) - int(want.Colour[i])));
-    float depthDiff = 0.0f;
-    for (size_t i = 0; i < got.Depth.size() && i < want.Depth.size(); ++i)
-      depthDiff = std::max(depthDiff, std::abs(got.Depth[i] - want.Depth[i]));
+    const Difference d = AgainstNewMapper(image, state, scene, sparseOnly);
     std::printf("%-22s reason \"%s\", kind \"%s\"; against a new %s mapper: colour %d, depth %g\n", what,
-      gotReason.c_str(), gotKind.c_str(), sparseOnly ? "sparse-only" : "full", colourDiff, double(depthDiff));
-    if (gotKind != kind || gotReason != reason || colourDiff > 1 || depthDiff > 1.0f / 16777215.0f * 1.01f)
+      gotReason.c_str(), gotKind.c_str(), sparseOnly ? "sparse-only" : "full", d.Colour, double(d.Depth));
+    if (gotKind != kind || gotReason != reason || !d.Same())
     {
       std::cerr << what << ": expected kind \"" << kind << "\", reason \"" << reason << "\" and the image of a new "
                 << (sparseOnly ? "sparse-only" : "full") << " mapper.\n";
