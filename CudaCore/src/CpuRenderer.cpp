@@ -282,9 +282,10 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   params.camera = camera;
   params.isovalue = r.isovalue;
   params.settings = r.settings;
+  // A preview is this frame sparse-only: the per-pixel code needs nothing else.
+  params.settings.sparseOnly = r.settings.sparseOnly || plan.sparseFrame;
   params.shading = r.shading;
   params.fullFrame = plan.fullFrame;
-  params.sparseFrame = plan.sparseFrame;
   params.refreshPhase = plan.refreshPhase;
   screenBoxOf(camera.indexToClip, glm::vec3(r.volume.dims - 1), r.width, r.height, params.boxLo, params.boxHi);
   params.motionRadius = !plan.fullFrame && hadCamera ? screenMotionPixels(lastCamera.indexToClip, camera.indexToClip,

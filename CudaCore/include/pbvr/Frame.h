@@ -141,8 +141,7 @@ struct FrameParams
   double isovalue = 0.0;
   TraversalSettings settings;
   ShadingParams shading;
-  bool fullFrame = true;               ///< every ray by full traversal this frame (unless sparseFrame)
-  bool sparseFrame = false;            ///< every ray by sparse traversal (FrameKind::SparsePreview)
+  bool fullFrame = true;               ///< every ray by full traversal this frame
   int refreshPhase = -1;               ///< rolling refresh: pixels of this phase are fully traversed
   int motionRadius = -1;               ///< bound on any surface point's move since the last frame, pixels; -1 unknown
   /// Pixels outside [boxLo, boxHi] (inclusive) cannot see the volume's box: they are
@@ -467,12 +466,11 @@ PBVR_HOSTDEV PixelResult renderPixel(
   }
   const float predicted = p.fullFrame || !out.predictionIn ? kNoInfo : out.predictionIn[i];
   const TraversalSettings& s = p.settings;
-  const bool sparseOnly = s.sparseOnly || p.sparseFrame;
   const bool refreshed = p.refreshPhase >= 0 && refreshPhaseOf(x, y, s.fullRefreshInterval) == p.refreshPhase;
   // A kept miss is decided before its ray is made: the ray (most of such a pixel's cost)
   // could only say that it now misses the box as well, which changes neither the picture
   // nor what may be kept (a ray that misses the box misses the surface).
-  if (predictionState(predicted) == PredictionState::HitBoxMissSurface && !refreshed && !sparseOnly &&
+  if (predictionState(predicted) == PredictionState::HitBoxMissSurface && !refreshed && !s.sparseOnly &&
     keepsMiss(p, out.predictionIn, x, y, i))
   {
     writeMisses(out, i, 1, TraversalKind::KeptMiss, kHitBoxMissSurface);
@@ -492,7 +490,7 @@ PBVR_HOSTDEV PixelResult renderPixel(
       anyInStar(p.width, p.height, x, y, r, [&](int64_t j) { return t[j] >= 0.0f && t[j] < nearer; }))
       res.kind = TraversalKind::Full;
   }
-  if (sparseOnly && res.kind != TraversalKind::None)
+  if (s.sparseOnly && res.kind != TraversalKind::None)
     res.kind = TraversalKind::Sparse;
 
   const Real iso = Real(p.isovalue);
@@ -506,7 +504,7 @@ PBVR_HOSTDEV PixelResult renderPixel(
     {
       // A searched miss with a neighbour's hit next to it: the search is the certified
       // walk's, with no predicted t of its own (tp at the span's end).
-      const Interval cells = s.searchNeighbourDepths && !sparseOnly && pr.span.t1 > pr.span.t0
+      const Interval cells = s.searchNeighbourDepths && !s.sparseOnly && pr.span.t1 > pr.span.t0
         ? neighbourCells(p, out.predictionIn, x, y, kFar)
         : Interval{};
       hit = cells.empty()
