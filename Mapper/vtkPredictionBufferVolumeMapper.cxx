@@ -576,6 +576,8 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
                                                         : -1.0;
   req.still = stillRate >= 0.0 && win->GetDesiredUpdateRate() <= stillRate;
   req.interactive = this->PreviewIsovalueChanges && stillRate >= 0.0 && !req.still;
+  static_assert(pbvr::kMaxPreviewSampleDistance == 16, "the clamp of SetPreviewSampleDistance");
+  req.previewSampleDistance = this->PreviewSampleDistance;
 
   // --- Backend: AUTO takes CUDA where the build has it and a device exists.
   pbvr::Renderer* backend = &in.cpu;
@@ -852,4 +854,5 @@ void vtkPredictionBufferVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "MaximumPredictionAngle: " << this->MaximumPredictionAngle << "\n";
   os << indent << "StillUpdateRate: " << this->StillUpdateRate << "\n";
   os << indent << "PreviewIsovalueChanges: " << this->PreviewIsovalueChanges << "\n";
+  os << indent << "PreviewSampleDistance: " << this->PreviewSampleDistance << "\n";
 }

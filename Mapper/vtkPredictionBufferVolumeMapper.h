@@ -296,6 +296,17 @@ public:
   vtkBooleanMacro(PreviewIsovalueChanges, bool);
   ///@}
 
+  ///@{
+  /// The preview's image sample distance, in pixels (default 1; at most 16): a preview
+  /// traces one ray per square of this side and fills the square with it, as VTK's ray
+  /// cast mappers do with ImageSampleDistance in an interactive render. 2 takes a
+  /// quarter of the rays: the preview becomes blocky at the surface's edges, and the
+  /// still frame after it is exact as before (performance.md, the eleventh pass). The
+  /// CPU backend only: on CUDA every pixel is traced.
+  vtkSetClampMacro(PreviewSampleDistance, int, 1, 16);
+  vtkGetMacro(PreviewSampleDistance, int);
+  ///@}
+
   /// Statistics of the last frame rendered (in any renderer).
   vtkPredictionBufferFrameStatistics* GetLastFrameStatistics();
 
@@ -349,6 +360,7 @@ protected:
   double MaximumPredictionAngle = 30.0;
   double StillUpdateRate = -1.0;
   bool PreviewIsovalueChanges = true;
+  int PreviewSampleDistance = 1;
 
 private:
   vtkPredictionBufferVolumeMapper(const vtkPredictionBufferVolumeMapper&) = delete;

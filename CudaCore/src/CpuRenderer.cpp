@@ -40,6 +40,51 @@ glm::vec3 boxPoint(int i, glm::vec3 boxHi)
   return 0.5f * glm::vec3(float(i % 3), float((i / 3) % 3), float(i / 9)) * boxHi;
 }
 
+struct Totals
+{
+  uint64_t pixels[int(TraversalKind::Count)] = {};
+  uint64_t hits = 0, samples = 0, cells = 0, bricksSkipped = 0;
+};
+
+/// The pixels [x0, x1) x [y0, y1) of a frame with FrameParams::pixelStride k > 1 (x0 and
+/// y0 multiples of k): the first pixel of each k x k square is rendered and its outputs
+/// fill the square. The statistics count each square's pixels under its ray's traversal
+/// and hit, and the ray's work once.
+template <class V>
+void renderSquares(const V& vol, const BrickGrid& grid, const FrameParams& p, const FrameBuffers& out, int x0, int y0,
+  int x1, int y1, Totals& local)
+{
+  const int k = p.pixelStride;
+  for (int y = y0; y < y1; y += k)
+    for (int x = x0; x < x1; x += k)
+    {
+      const PixelResult px = renderPixel(vol, grid, p, out, x, y);
+      const int64_t from = int64_t(y) * p.width + x;
+      const int w = std::min(k, x1 - x), h = std::min(k, y1 - y);
+      for (int dy = 0; dy < h; ++dy)
+        for (int dx = 0; dx < w; ++dx)
+        {
+          const int64_t to = from + int64_t(dy) * p.width + dx;
+          if (to == from)
+            continue;
+          if (out.rgba)
+            std::memcpy(out.rgba + 4 * to, out.rgba + 4 * from, 4);
+          if (out.depth)
+            out.depth[to] = out.depth[from];
+          if (out.traversal)
+            out.traversal[to] = out.traversal[from];
+          if (out.predictionOut)
+            out.predictionOut[to] = out.predictionOut[from];
+        }
+      const uint64_t area = uint64_t(w) * uint64_t(h);
+      local.pixels[int(px.kind)] += area;
+      local.hits += px.hit ? area : 0;
+      local.samples += px.counters.samples;
+      local.cells += px.counters.cells;
+      local.bricksSkipped += px.counters.bricksSkipped;
+    }
+}
+
 } // namespace
 
 void blankView(const FrameRequest& r, View& view)
@@ -237,7 +282,8 @@ Status validate(const FrameRequest& r)
     (s.refreshMode != RefreshMode::Periodic && s.refreshMode != RefreshMode::Rolling) ||
     (s.predictor != Predictor::SamePixel && s.predictor != Predictor::Reprojection &&
       s.predictor != Predictor::Adaptive) ||
-    r.shading.lightCount < 0 || r.shading.lightCount > kMaxLights || !std::isfinite(r.isovalue))
+    r.shading.lightCount < 0 || r.shading.lightCount > kMaxLights || !std::isfinite(r.isovalue) ||
+    r.previewSampleDistance < 1 || r.previewSampleDistance > kMaxPreviewSampleDistance)
     return Status::InvalidSettings;
   return Status::Ok;
 }
@@ -286,6 +332,7 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   params.settings.sparseOnly = r.settings.sparseOnly || plan.sparseFrame;
   params.shading = r.shading;
   params.fullFrame = plan.fullFrame;
+  params.pixelStride = plan.sparseFrame ? r.previewSampleDistance : 1;
   params.refreshPhase = plan.refreshPhase;
   screenBoxOf(camera.indexToClip, glm::vec3(r.volume.dims - 1), r.width, r.height, params.boxLo, params.boxHi);
   params.motionRadius = !plan.fullFrame && hadCamera ? screenMotionPixels(lastCamera.indexToClip, camera.indexToClip,
@@ -371,13 +418,11 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   out.traversal = view.traversal.data();
   const BrickGrid grid = bricks.grid();
 
-  struct Totals
-  {
-    uint64_t pixels[int(TraversalKind::Count)] = {};
-    uint64_t hits = 0, samples = 0, cells = 0, bricksSkipped = 0;
-  };
   tbb::combinable<Totals> totals;
-  const int tile = std::max(1, tileSize);
+  // A tile holds whole squares of pixelStride: each square's pixels are written by the
+  // thread that renders its first pixel, and by no other.
+  const int k = params.pixelStride;
+  const int tile = (std::max(1, tileSize) + k - 1) / k * k;
   const int tilesX = (r.width + tile - 1) / tile, tilesY = (r.height + tile - 1) / tile;
 
   visitVolume(r.volume, [&](auto vol) {
@@ -387,6 +432,11 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
       {
         const int x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
         const int x1 = std::min(x0 + tile, r.width), y1 = std::min(y0 + tile, r.height);
+        if (k > 1)
+        {
+          renderSquares(vol, grid, params, out, x0, y0, x1, y1, local);
+          continue;
+        }
         for (int y = y0; y < y1; ++y)
         {
           // The row's pixels outside the box's screen rectangle are written as fills:

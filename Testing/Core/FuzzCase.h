@@ -5,8 +5,9 @@
 // settings (every traversal setting over its range), camera (perspective or parallel,
 // inside or outside the volume, near and far planes anywhere) and image size (1 to 40),
 // then a short sequence of frames with small, zero and huge turns, isovalue changes and
-// resizes, rendered interactively (isovalue changes previewed) or not. The same case runs
-// under googletest (FuzzTest.cpp, seeded) and libFuzzer (FuzzTarget.cpp).
+// resizes, rendered interactively (isovalue changes previewed, a ray per square of 1 to 3
+// pixels) or not. The same case runs under googletest (FuzzTest.cpp, seeded) and
+// libFuzzer (FuzzTarget.cpp).
 //
 // Invariants checked on every frame:
 //  - the frame renders (Status::Ok) and is valid (frameViolations: depth finite in
@@ -213,6 +214,7 @@ inline std::string runCase(const uint8_t* data, size_t size, Coverage* coverage 
   s.normalOrder = in.pick(2) ? 4 : 2;
   s.intersectionMode = in.pick(2) ? IntersectionMode::Exact : IntersectionMode::Linear;
   r.interactive = in.pick(2) != 0; // its isovalue changes are sparse previews
+  r.previewSampleDistance = 1 + in.pick(3); // their squares
   r.shading.lightCount = in.pick(3);
   for (int k = 0; k < r.shading.lightCount; ++k)
     r.shading.lights[k].direction =
@@ -285,7 +287,9 @@ inline std::string runCase(const uint8_t* data, size_t size, Coverage* coverage 
       why << "frame " << f << " (" << toString(fr.stats.kind) << "): " << bad << " invariant violations";
       return why.str();
     }
-    // No hit outside the ray's visible span: never nearer than the box entry.
+    // No hit outside the ray's visible span: never nearer than the box entry. A preview's
+    // square holds the hit of its first pixel's ray.
+    const int k = fr.stats.kind == FrameKind::SparsePreview ? r.previewSampleDistance : 1;
     FrameParams p;
     p.width = r.width;
     p.height = r.height;
@@ -296,7 +300,7 @@ inline std::string runCase(const uint8_t* data, size_t size, Coverage* coverage 
         const size_t i = size_t(y) * r.width + x;
         if (!fr.hit(i))
           continue;
-        const Interval span = makePixelRay(p, vol.dims, x, y).span;
+        const Interval span = makePixelRay(p, vol.dims, x - x % k, y - y % k).span;
         const float tol = 1e-4f * (1.0f + std::fabs(span.t0) + std::fabs(span.t1));
         if (span.empty() || fr.t[i] < span.t0 - tol || fr.t[i] > span.t1 + tol)
         {

@@ -360,6 +360,83 @@ TEST(Renderer, AnInteractiveIsovalueChangeIsTheSparseFrameThenTheFullOne)
   EXPECT_LT(preview.stats.samples + preview.stats.cells, full.stats.samples + full.stats.cells);
 }
 
+// FrameRequest::previewSampleDistance: the preview's squares each hold their first
+// pixel's outputs, and those pixels are the ray-per-pixel preview's; other frames ignore
+// it. 3 divides neither the image (97 pixels) nor the tile (16), so squares are cut by
+// both the image's edges and rounded tiles.
+TEST(Renderer, APreviewWithASampleDistanceFillsEachSquareWithItsFirstPixel)
+{
+  const SphereScene s;
+  const int size = 97, k = 3;
+  auto render = [](CpuRenderer& cpu, VolumeBricks& b, View& v, const FrameRequest& r, Frame& f) {
+    ASSERT_EQ(cpu.render(r, b, v, f.stats), Status::Ok);
+    f.rgba = v.rgba;
+    f.depth = v.depth;
+  };
+  // The same drag, with a ray per pixel (`one`) and with squares of k (`squares`).
+  auto drag = [&](int distance, Frame& predicted, Frame& preview, Frame& after) {
+    CpuRenderer cpu(2);
+    VolumeBricks bricks;
+    View view;
+    Frame f0;
+    FrameRequest r = s.request(0.0, size);
+    r.interactive = true;
+    r.previewSampleDistance = distance;
+    render(cpu, bricks, view, r, f0);
+    r = s.request(1.0, size);
+    r.interactive = true;
+    r.previewSampleDistance = distance;
+    render(cpu, bricks, view, r, predicted);
+    r.isovalue = s.radius + 2.5;
+    render(cpu, bricks, view, r, preview);
+    render(cpu, bricks, view, r, after);
+  };
+  Frame predicted1, preview1, after1, predictedK, previewK, afterK;
+  drag(1, predicted1, preview1, after1);
+  drag(k, predictedK, previewK, afterK);
+
+  ASSERT_EQ(previewK.stats.kind, FrameKind::SparsePreview);
+  uint64_t pixels = 0;
+  for (uint64_t n : previewK.stats.pixels)
+    pixels += n;
+  EXPECT_EQ(pixels, uint64_t(size) * size);
+  int hits = 0;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x)
+    {
+      const size_t i = size_t(y) * size + x, first = size_t(y - y % k) * size + (x - x % k);
+      ASSERT_EQ(previewK.depth[i], previewK.depth[first]) << x << ", " << y;
+      for (int c = 0; c < 4; ++c)
+        ASSERT_EQ(previewK.rgba[4 * i + c], previewK.rgba[4 * first + c]) << x << ", " << y;
+      if (i != first)
+        continue;
+      ASSERT_EQ(previewK.depth[i], preview1.depth[i]) << x << ", " << y;
+      for (int c = 0; c < 4; ++c)
+        ASSERT_EQ(previewK.rgba[4 * i + c], preview1.rgba[4 * i + c]) << x << ", " << y;
+      hits += preview1.depth[i] < 1.0f;
+    }
+  EXPECT_GT(hits, 100);
+  // A ninth of the rays: the work at most a third of the full-resolution preview's.
+  EXPECT_LT(3 * previewK.stats.samples, preview1.stats.samples);
+  // Frames other than the preview: the same to the bit.
+  EXPECT_EQ(predictedK.rgba, predicted1.rgba);
+  EXPECT_EQ(predictedK.depth, predicted1.depth);
+  EXPECT_EQ(afterK.stats.kind, FrameKind::FullInvalidated);
+  EXPECT_EQ(afterK.rgba, after1.rgba);
+  EXPECT_EQ(afterK.depth, after1.depth);
+
+  CpuRenderer cpu;
+  VolumeBricks bricks;
+  View view;
+  FrameStatistics st;
+  for (int bad : { 0, -1, kMaxPreviewSampleDistance + 1 })
+  {
+    FrameRequest r = s.request(0.0, size);
+    r.previewSampleDistance = bad;
+    EXPECT_EQ(cpu.render(r, bricks, view, st), Status::InvalidSettings) << bad;
+  }
+}
+
 TEST(Renderer, BadInputGivesAStatusAndABlankFrameThenRecovers)
 {
   const SphereScene s;

@@ -142,6 +142,9 @@ struct FrameParams
   TraversalSettings settings;
   ShadingParams shading;
   bool fullFrame = true;               ///< every ray by full traversal this frame
+  /// FrameRequest::previewSampleDistance in a SparsePreview, else 1: the CPU backend then
+  /// renders the first pixel of each square of this side and fills the square with it.
+  int pixelStride = 1;
   int refreshPhase = -1;               ///< rolling refresh: pixels of this phase are fully traversed
   int motionRadius = -1;               ///< bound on any surface point's move since the last frame, pixels; -1 unknown
   /// Pixels outside [boxLo, boxHi] (inclusive) cannot see the volume's box: they are

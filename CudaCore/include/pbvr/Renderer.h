@@ -14,6 +14,9 @@
 namespace pbvr
 {
 
+/// The largest FrameRequest::previewSampleDistance.
+constexpr int kMaxPreviewSampleDistance = 16;
+
 struct FrameRequest
 {
   VolumeDesc volume;
@@ -28,6 +31,11 @@ struct FrameRequest
   ShadingParams shading;
   bool still = false;                   ///< still render: full traversal
   bool interactive = false;             ///< interactive render: an isovalue change is a SparsePreview
+  /// A SparsePreview traces one ray per square of this many pixels on a side, at the
+  /// square's first pixel, whose outputs fill the square (VTK's ImageSampleDistance of an
+  /// interactive render). 1: a ray per pixel. The CPU backend only: on a GPU the preview
+  /// is cheap, and it traces every pixel.
+  int previewSampleDistance = 1;
   const float* opaqueDepth = nullptr;   ///< width x height window depths, or null
 };
 
