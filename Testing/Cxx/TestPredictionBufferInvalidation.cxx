@@ -215,5 +215,41 @@ int TestPredictionBufferInvalidation(int, char*[])
   state.Isovalue = 500.0;
   Turn(scene, state);
   expect("still render", "full (no prediction)", "isovalue changed", false);
+
+  // PreviewSampleDistance 2: each 2 x 2 square of the preview is one colour and depth,
+  // which the ray-per-pixel preview (a new sparse-only mapper) is not; the frame after it
+  // is the full one.
+  scene.Mapper->SetPreviewSampleDistance(2);
+  scene.Window->SetDesiredUpdateRate(5.0);
+  Turn(scene, state);
+  state.Isovalue = 1150.0;
+  Turn(scene, state);
+  {
+    const std::string kind = scene.Mapper->GetLastFrameStatistics()->GetFrameKind();
+    const Frame got = Grab(scene);
+    const int w = state.Size[0], h = state.Size[1];
+    size_t mixed = 0, hit = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+      {
+        const size_t i = size_t(y) * w + x, first = size_t(y - y % 2) * w + (x - x % 2);
+        mixed += got.Depth[i] != got.Depth[first] || got.Colour[3 * i] != got.Colour[3 * first] ||
+          got.Colour[3 * i + 1] != got.Colour[3 * first + 1] || got.Colour[3 * i + 2] != got.Colour[3 * first + 2];
+        hit += got.Depth[i] < 1.0f;
+      }
+    const Difference d = AgainstNewMapper(image, state, scene, true);
+    std::printf("preview, distance 2    kind \"%s\"; %zu of %zu pixels hit, %zu unlike their square's first; "
+                "against a new sparse-only mapper: %zu colour values differ\n",
+      kind.c_str(), hit, got.Depth.size(), mixed, d.ColourValues);
+    if (kind != "sparse (isovalue preview)" || got.Depth.size() != size_t(w) * h || mixed != 0 || hit < 1000 ||
+      d.ColourValues == 0)
+    {
+      std::cerr << "PreviewSampleDistance 2: expected a preview of uniform 2 x 2 squares with hits, unlike the "
+                   "ray-per-pixel preview.\n";
+      failed = 1;
+    }
+  }
+  Turn(scene, state);
+  expect("after it", "full (no prediction)", "after a sparse preview", false);
   return failed;
 }
