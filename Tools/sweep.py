@@ -1,6 +1,6 @@
 """pbvr sweep: the runs behind Documentation/performance.md, and its plots and tables.
 
-    ./pbvr sweep [--out Documentation/perf] [--only headline,knobs,dtheta,size] [--report-only]
+    ./pbvr sweep [--out Documentation/perf] [--only headline,knobs,dtheta,size,preview] [--report-only]
                  [--data-dir ../shared/data] [--quick]
 
 Every run is one `./pbvr bench` (Tools/bench.py) in its own process, so its peak RSS is
@@ -14,6 +14,8 @@ its own; results go to OUT/data/*.json, then the plots (OUT/*.png) and the table
             intersection, threads, against full traversal of the same frames (256², 24 frames)
   dtheta    0.25°, 1°, 5°, 20° per frame on headsq, engine and the analytic sphere (384², 20 frames)
   size      256², 512², 1024², 1 and 2 threads, on headsq and engine (10 frames)
+  preview   the isovalue change's preview at sample distances 1, 2, 3 against flying edges'
+            re-extraction, on engine (70, 180) and headsq (500, 1150) (512², 90 frames)
 Volumes missing from --data-dir are skipped with a message.
 """
 import argparse
@@ -53,6 +55,8 @@ KNOBS = {
     "intersection": {"linear": "IntersectionMode=0", "full-linear": "PredictionEnabled=0,IntersectionMode=0"},
     "threads": {"predict-t1": "NumberOfThreads=1", "full-t1": "PredictionEnabled=0,NumberOfThreads=1"},
 }
+# The preview's sample distances measured (1 is predict's default).
+PREVIEW_DISTANCES = (1, 2, 3)
 ANALYTIC = ["analytic:sphere:128", "analytic:torus:128", "analytic:marschner_lobb:64"]
 
 
@@ -123,6 +127,14 @@ def run_all(a):
                 bench(a.out, f"dtheta_{label}_{d}", data, iso, 20,
                       ["--size", "384", "--dtheta", d, "--exact-every", "10",
                        "--modes", "full,predict,predict-fine", "--variant", "predict-unguarded:MaximumPredictionAngle=180"],
+                      a.quick)
+    if "preview" in parts:
+        for label in ("headsq-500", "headsq-1150", "engine-70", "engine-180"):
+            v = find(label, vols)
+            if v:
+                bench(a.out, "preview_" + label, v[1], v[2], 90,
+                      ["--size", "512", "--modes", "full,predict,sparse-only,flying-edges"] +
+                      sum((["--variant", f"preview{k}:PreviewSampleDistance={k}"] for k in PREVIEW_DISTANCES[1:]), []),
                       a.quick)
     if "size" in parts:
         for v in (find("headsq-500", vols), find("engine-70", vols)):
@@ -307,6 +319,45 @@ def report(out):
         fig.tight_layout()
         fig.savefig(os.path.join(out, "scaling.png"), dpi=100)
         plt.close(fig)
+    # The isovalue change's preview against its sample distance
+    pv = load(out, "preview_")
+    if pv:
+        lines += ["## The isovalue change's preview and its sample distance: 512², medians of 5 changes", "",
+                  "Wall times; flying edges' is its re-extraction and draw. Accuracy: the preview against `full`'s "
+                  "frame of the same change.", "",
+                  "| scene | distance | preview ms | / flying edges | settled (full) ms | mismatch % | depth p99 vox | "
+                  "SSIM |", "|" + "---|" * 8]
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+        for i, (label, r) in enumerate(pv.items()):
+            md = r["modes"]
+            fe = md["flying-edges"]["iso_change_wall_ms"]
+            pts = []
+            for k in PREVIEW_DISTANCES:
+                m = md["predict" if k == 1 else f"preview{k}"]
+                pts.append((k, m["iso_change_wall_ms"] / fe, m["iso_change_mismatch_pct"], m["iso_change_ssim"]))
+                lines.append(f"| {label} | {k} | {m['iso_change_wall_ms']:.1f} | {m['iso_change_wall_ms'] / fe:.3f} | "
+                             f"{m['iso_settled_wall_ms']:.1f} | {m['iso_change_mismatch_pct']:.3f} | "
+                             f"{m['iso_change_depth_p99_vox']:.2f} | {m['iso_change_ssim']:.3f} |")
+            ks = [p[0] for p in pts]
+            a1.plot(ks, [p[1] for p in pts], marker="o", color=f"C{i}", label=label)
+            a2.plot([p[1] for p in pts], [p[3] for p in pts], marker="o", color=f"C{i}", label=label)
+            for k, x, _, y in pts:
+                a2.annotate(str(k), (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        lines.append("")
+        a1.axhline(1 / 3, color="k", lw=0.8, ls="--", label="target 1/3")
+        a1.set_xlabel("preview sample distance (pixels)")
+        a1.set_ylabel("preview / flying edges' re-extraction (wall)")
+        a1.set_xticks(list(PREVIEW_DISTANCES))
+        a2.axvline(1 / 3, color="k", lw=0.8, ls="--")
+        a2.set_xlabel("preview / flying edges' re-extraction (wall)")
+        a2.set_ylabel("SSIM against full's frame")
+        a2.set_title("labels: sample distance; up and left is better", fontsize=10)
+        for ax in (a1, a2):
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(os.path.join(out, "preview.png"), dpi=100)
+        plt.close(fig)
     with open(os.path.join(out, "tables.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print(f"sweep: wrote {os.path.join(out, 'tables.md')} and the plots in {out}")
@@ -316,7 +367,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], epilog=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default=os.path.join(ROOT, "Documentation", "perf"))
-    p.add_argument("--only", default="headline,knobs,dtheta,size")
+    p.add_argument("--only", default="headline,knobs,dtheta,size,preview")
     p.add_argument("--data-dir", default=os.path.join(os.path.dirname(ROOT), "shared", "data"))
     p.add_argument("--report-only", action="store_true")
     p.add_argument("--quick", action="store_true", help="6 frames a run: checks the pipeline, not the figures")
