@@ -421,8 +421,8 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   tbb::combinable<Totals> totals;
   // A tile holds whole squares of pixelStride: each square's pixels are written by the
   // thread that renders its first pixel, and by no other.
-  const int k = params.pixelStride;
-  const int tile = (std::max(1, tileSize) + k - 1) / k * k;
+  const int stride = params.pixelStride;
+  const int tile = (std::max(1, tileSize) + stride - 1) / stride * stride;
   const int tilesX = (r.width + tile - 1) / tile, tilesY = (r.height + tile - 1) / tile;
 
   visitVolume(r.volume, [&](auto vol) {
@@ -432,7 +432,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
       {
         const int x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
         const int x1 = std::min(x0 + tile, r.width), y1 = std::min(y0 + tile, r.height);
-        if (k > 1)
+        if (stride > 1)
         {
           renderSquares(vol, grid, params, out, x0, y0, x1, y1, local);
           continue;
