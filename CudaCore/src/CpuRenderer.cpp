@@ -44,6 +44,25 @@ struct Totals
 {
   uint64_t pixels[int(TraversalKind::Count)] = {};
   uint64_t hits = 0, samples = 0, cells = 0, bricksSkipped = 0;
+
+  /// One ray's work, shown in `area` pixels.
+  void add(const PixelResult& px, uint64_t area)
+  {
+    pixels[int(px.kind)] += area;
+    hits += px.hit ? area : 0;
+    samples += px.counters.samples;
+    cells += px.counters.cells;
+    bricksSkipped += px.counters.bricksSkipped;
+  }
+  void add(const Totals& t)
+  {
+    for (int k = 0; k < int(TraversalKind::Count); ++k)
+      pixels[k] += t.pixels[k];
+    hits += t.hits;
+    samples += t.samples;
+    cells += t.cells;
+    bricksSkipped += t.bricksSkipped;
+  }
 };
 
 /// The pixels [x0, x1) x [y0, y1) of a frame with FrameParams::pixelStride k > 1 (x0 and
@@ -76,12 +95,7 @@ void renderSquares(const V& vol, const BrickGrid& grid, const FrameParams& p, co
           if (out.predictionOut)
             out.predictionOut[to] = out.predictionOut[from];
         }
-      const uint64_t area = uint64_t(w) * uint64_t(h);
-      local.pixels[int(px.kind)] += area;
-      local.hits += px.hit ? area : 0;
-      local.samples += px.counters.samples;
-      local.cells += px.counters.cells;
-      local.bricksSkipped += px.counters.bricksSkipped;
+      local.add(px, uint64_t(w) * uint64_t(h));
     }
 }
 
@@ -449,23 +463,10 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
           writeOutsideBox(out, row + xb, x1 - xb);
           local.pixels[int(TraversalKind::None)] += uint64_t((xa - x0) + (x1 - xb));
           for (int x = xa; x < xb; ++x)
-          {
-            const PixelResult px = renderPixel(vol, grid, params, out, x, y);
-            ++local.pixels[int(px.kind)];
-            local.hits += px.hit;
-            local.samples += px.counters.samples;
-            local.cells += px.counters.cells;
-            local.bricksSkipped += px.counters.bricksSkipped;
-          }
+            local.add(renderPixel(vol, grid, params, out, x, y), 1);
         }
       }
-      Totals& acc = totals.local();
-      for (int k = 0; k < int(TraversalKind::Count); ++k)
-        acc.pixels[k] += local.pixels[k];
-      acc.hits += local.hits;
-      acc.samples += local.samples;
-      acc.cells += local.cells;
-      acc.bricksSkipped += local.bricksSkipped;
+      totals.local().add(local);
     };
     const tbb::blocked_range<int> all(0, tilesX * tilesY);
     if (threads_ > 0)
