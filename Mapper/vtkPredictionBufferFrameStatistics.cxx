@@ -51,6 +51,12 @@ void vtkPredictionBufferFrameStatistics::SetOpaqueDepth(bool read, bool used)
   this->Modified();
 }
 
+void vtkPredictionBufferFrameStatistics::SetSampleDistance(int distance)
+{
+  this->SampleDistance = distance;
+  this->Modified();
+}
+
 void vtkPredictionBufferFrameStatistics::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
@@ -63,6 +69,7 @@ void vtkPredictionBufferFrameStatistics::PrintSelf(ostream& os, vtkIndent indent
   os << indent << "MotionRadius: " << this->MotionRadius << "\n";
   os << indent << "Reprojected: " << this->Reprojected << "\n";
   os << indent << "OpaqueDepth (read, used): " << this->OpaqueDepthRead << ", " << this->OpaqueDepthUsed << "\n";
+  os << indent << "SampleDistance: " << this->SampleDistance << "\n";
   os << indent << "Hits: " << this->Hits << "\n";
   os << indent << "Samples: " << this->Samples << "\n";
   os << indent << "Cells: " << this->Cells << "\n";

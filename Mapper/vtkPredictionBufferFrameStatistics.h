@@ -49,6 +49,10 @@ public:
   vtkGetMacro(OpaqueDepthUsed, bool);
   ///@}
 
+  /// The side of the pixel squares one ray filled: the preview's sample distance in a
+  /// preview on the CPU (vtkPredictionBufferVolumeMapper::PreviewSampleDistance), else 1.
+  vtkGetMacro(SampleDistance, int);
+
   /// Pixels that hit the surface.
   vtkGetMacro(Hits, vtkTypeInt64);
   /// Trilinear field evaluations (traversal, refinement and normals).
@@ -92,6 +96,8 @@ public:
   void SetPredictionDetails(vtkTypeInt64 keptMiss, int motionRadius, bool reprojected);
   /// Filled by the mapper (not for users).
   void SetOpaqueDepth(bool read, bool used);
+  /// Filled by the mapper (not for users).
+  void SetSampleDistance(int distance);
 
 protected:
   vtkPredictionBufferFrameStatistics() = default;
@@ -106,6 +112,7 @@ protected:
   bool Reprojected = false;
   bool OpaqueDepthRead = false;
   bool OpaqueDepthUsed = false;
+  int SampleDistance = 1;
   vtkTypeInt64 Hits = 0;
   vtkTypeInt64 Samples = 0;
   vtkTypeInt64 Cells = 0;

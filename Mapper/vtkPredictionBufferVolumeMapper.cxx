@@ -188,6 +188,7 @@ struct vtkPredictionBufferVolumeMapper::Internals
     vtkSmartPointer<vtkTextureObject> colour, depth;
     std::unique_ptr<vtkOpenGLQuadHelper> quad;
     int width = 0, height = 0;
+    pbvr::PreviewCost lastPreview; // AutoAdjustPreviewSampleDistance
     // Single-sample depth buffer that a multisampled framebuffer's depth is resolved into.
     GLuint resolveFramebuffer = 0, resolveDepth = 0;
     GLint resolveFormat = 0, resolveWidth = 0, resolveHeight = 0;
@@ -403,6 +404,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   in.stats->SetBackendReason("not rendered");
   in.stats->SetPredictionDetails(0, -1, false);
   in.stats->SetOpaqueDepth(false, false);
+  in.stats->SetSampleDistance(1);
   if (!ren || !vol)
   {
     vtkErrorMacro("Render needs a renderer and a volume.");
@@ -576,8 +578,6 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
                                                         : -1.0;
   req.still = stillRate >= 0.0 && win->GetDesiredUpdateRate() <= stillRate;
   req.interactive = this->PreviewIsovalueChanges && stillRate >= 0.0 && !req.still;
-  static_assert(pbvr::kMaxPreviewSampleDistance == 16, "the clamp of SetPreviewSampleDistance");
-  req.previewSampleDistance = this->PreviewSampleDistance;
 
   // --- Backend: AUTO takes CUDA where the build has it and a device exists.
   pbvr::Renderer* backend = &in.cpu;
@@ -626,6 +626,11 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   Internals::ViewState& vs = in.views[ren];
   in.lastRenderer = ren;
+  static_assert(pbvr::kMaxPreviewSampleDistance == 16, "the clamps of the preview's sample distances");
+  req.previewSampleDistance = this->AutoAdjustPreviewSampleDistance
+    ? pbvr::previewSampleDistanceFor(vs.lastPreview, int64_t(width) * height, 1e3 * vol->GetAllocatedRenderTime(),
+        this->PreviewSampleDistance, this->MaximumPreviewSampleDistance)
+    : this->PreviewSampleDistance;
   vs.view.prediction.maxPredictionAngleDeg = float(this->MaximumPredictionAngle);
   // Stop rays at the opaque geometry already drawn (volumes render after it). A depth
   // buffer with nothing drawn is not passed on: every pixel would look its depth up for
@@ -747,6 +752,9 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   vs.height = height;
 
   const double frameMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (fs.kind == pbvr::FrameKind::SparsePreview)
+    vs.lastPreview = { fs.sampleDistance, int64_t(width) * height, fs.timeMs - fs.brickBuildMs,
+      std::max(0.0, frameMs - fs.timeMs) };
   using pbvr::TraversalKind;
   in.stats->SetValues(vtkTypeInt64(fs.pixels[int(TraversalKind::None)]), vtkTypeInt64(fs.pixels[int(TraversalKind::Full)]),
     vtkTypeInt64(fs.pixels[int(TraversalKind::Sparse)]), vtkTypeInt64(fs.pixels[int(TraversalKind::Local)]),
@@ -757,6 +765,7 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   in.stats->SetBackendReason(backendReason.c_str());
   in.stats->SetPredictionDetails(vtkTypeInt64(fs.pixels[int(TraversalKind::KeptMiss)]), fs.motionRadius, fs.reprojected);
   in.stats->SetOpaqueDepth(readDepth, req.opaqueDepth != nullptr);
+  in.stats->SetSampleDistance(fs.sampleDistance);
 }
 
 vtkImageData* vtkPredictionBufferVolumeMapper::GetPredictionImage(vtkRenderer* ren)
@@ -855,4 +864,6 @@ void vtkPredictionBufferVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "StillUpdateRate: " << this->StillUpdateRate << "\n";
   os << indent << "PreviewIsovalueChanges: " << this->PreviewIsovalueChanges << "\n";
   os << indent << "PreviewSampleDistance: " << this->PreviewSampleDistance << "\n";
+  os << indent << "AutoAdjustPreviewSampleDistance: " << this->AutoAdjustPreviewSampleDistance << "\n";
+  os << indent << "MaximumPreviewSampleDistance: " << this->MaximumPreviewSampleDistance << "\n";
 }

@@ -301,10 +301,29 @@ public:
   /// traces one ray per square of this side and fills the square with it, as VTK's ray
   /// cast mappers do with ImageSampleDistance in an interactive render. 2 takes a
   /// quarter of the rays: the preview becomes blocky at the surface's edges, and the
-  /// still frame after it is exact as before (performance.md, the eleventh pass). The
-  /// CPU backend only: on CUDA every pixel is traced.
+  /// still frame after it is exact as before (performance.md, the eleventh pass). With
+  /// AutoAdjustPreviewSampleDistance on, the least distance a preview takes. The CPU
+  /// backend only: on CUDA every pixel is traced.
   vtkSetClampMacro(PreviewSampleDistance, int, 1, 16);
   vtkGetMacro(PreviewSampleDistance, int);
+  ///@}
+
+  ///@{
+  /// Fit the preview into the volume's allocated render time (default on), as VTK's ray
+  /// cast mappers do with AutoAdjustSampleDistances. VTK allots the time from the
+  /// window's desired update rate (an interactor asks for 15 frames a second, ParaView
+  /// for 5). Each preview's distance is the least, from PreviewSampleDistance up to
+  /// MaximumPreviewSampleDistance, at which the view's last preview would have fitted:
+  /// its traversal scaled by the rays (1 / distance^2), its display as it was. A finer
+  /// distance than the last one must fit three quarters of the time, so that one slow
+  /// frame does not make a dragged slider's previews alternate. A view's first preview
+  /// has no time to go by and takes PreviewSampleDistance. The statistics' SampleDistance
+  /// says what a frame took.
+  vtkSetMacro(AutoAdjustPreviewSampleDistance, bool);
+  vtkGetMacro(AutoAdjustPreviewSampleDistance, bool);
+  vtkBooleanMacro(AutoAdjustPreviewSampleDistance, bool);
+  vtkSetClampMacro(MaximumPreviewSampleDistance, int, 1, 16);
+  vtkGetMacro(MaximumPreviewSampleDistance, int);
   ///@}
 
   /// Statistics of the last frame rendered (in any renderer).
@@ -361,6 +380,8 @@ protected:
   double StillUpdateRate = -1.0;
   bool PreviewIsovalueChanges = true;
   int PreviewSampleDistance = 1;
+  bool AutoAdjustPreviewSampleDistance = true;
+  int MaximumPreviewSampleDistance = 4;
 
 private:
   vtkPredictionBufferVolumeMapper(const vtkPredictionBufferVolumeMapper&) = delete;

@@ -98,6 +98,9 @@ def parse(argv=None):
     p.add_argument("--iso-changes", type=int, default=5,
                    help="isovalue changes measured, to iso2 and back in turn (odd: ends at iso2); "
                         "the latency is their median")
+    p.add_argument("--interactive-rate", type=float, default=5.0,
+                   help="the window's desired update rate in the isovalue change's renders, frames a second "
+                        "(default 5, ParaView's; a vtkRenderWindowInteractor asks for 15)")
     p.add_argument("--exact-every", type=int, default=5,
                    help="analytic fields: compare with the exact surface every this many frames")
     p.add_argument("--json", help="write the results here")
@@ -108,6 +111,8 @@ def parse(argv=None):
         p.error("--iso is required for a .vti file")
     if a.frames < 2 or a.size < 2:
         p.error("--frames and --size must be at least 2 (the first frame is not measured)")
+    if not a.interactive_rate > 1.0:
+        p.error("--interactive-rate must be above 1, the mapper's still rate in the isovalue change's renders")
     return a
 
 
@@ -269,6 +274,7 @@ class Mode:
                 "hits": s.GetHits(), "cells": s.GetCells(),
                 "bricks_skipped": s.GetBricksSkipped(), "buffer_bytes": s.GetBufferBytes()})
             self.kind = s.GetFrameKind()
+            self.sample_distance = s.GetSampleDistance()
             return s.GetFrameTimeMs(), wall
         return wall, wall
 
@@ -479,18 +485,19 @@ def run(args):
                 + f" ms  ({time.time() - started:.0f} s)")
 
     # Latency of an isovalue change: the first frame after it, same camera, rendered as a
-    # dragged slider renders it, interactively (ParaView's rates: the window asks for 5
-    # frames a second, the mapper's still rate is 1). pbvr's frame is then a sparse
-    # preview (PreviewIsovalueChanges), whose accuracy against full's is measured here;
+    # dragged slider renders it, interactively (ParaView's rates by default: the window
+    # asks for 5 frames a second, --interactive-rate, the mapper's still rate is 1). pbvr's
+    # frame is then a sparse preview (PreviewIsovalueChanges), fitted to that rate's time
+    # (AutoAdjustPreviewSampleDistance), whose accuracy against full's is measured here;
     # the frame after it, same camera, is the full one a still view gets ("settled").
     # One frame's time is noisy on a shared machine, so the isovalue goes to iso2 and back
     # --iso-changes times, the modes in turn, and each latency is the median.
     iso_acc = {n: Accuracy() for n in names}
     for m in modes.values():
-        m.window.SetDesiredUpdateRate(5.0)
+        m.window.SetDesiredUpdateRate(args.interactive_rate)
         if m.mapper is not None:
             m.mapper.SetStillUpdateRate(1.0)
-        m.orbit_stats, m.iso_changes, m.iso_settles = len(m.stats), [], []
+        m.orbit_stats, m.iso_changes, m.iso_settles, m.iso_distances = len(m.stats), [], [], []
     changes = max(1, args.iso_changes) | 1
     for c in range(changes):
         value = iso2 if c % 2 == 0 else iso
@@ -498,6 +505,8 @@ def run(args):
             m.set_iso(value)
             m.iso_changes.append(m.render(cam))
             m.iso_change_kind = m.kind if m.mapper is not None else None
+            if m.mapper is not None:
+                m.iso_distances.append(m.sample_distance)
             z = m.depth()
             m.iso_change_image = (z, unproject(cam, z), m.colour())
             m.iso_settles.append(m.render(cam))
@@ -517,7 +526,7 @@ def run(args):
         "scalar_type": image.GetPointData().GetScalars().GetDataTypeAsString(),
         "native_bytes": int(image.GetPointData().GetScalars().GetNumberOfValues()
                             * image.GetPointData().GetScalars().GetDataTypeSize()),
-        "iso": iso, "iso2": iso2, "iso_changes": changes, "size": args.size, "frames": args.frames,
+        "iso": iso, "iso2": iso2, "iso_changes": changes, "interactive_rate": args.interactive_rate, "size": args.size, "frames": args.frames,
         "dtheta": args.dtheta, "axis": args.axis, "threads": args.threads, "voxel": voxel,
         "machine": f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cores",
         "commit": commit(), "command": " ".join(["./pbvr", "bench"] + sys.argv[1:]),
@@ -536,6 +545,7 @@ def run(args):
         r.update({k: v for k, v in iso_acc[n].summary("iso_change_").items() if "psnr" not in k})
         if m.mapper is not None:
             r["iso_change_frame_kind"] = m.iso_change_kind
+            r["iso_change_sample_distances"] = m.iso_distances
             r["iso_settled_frame_kind"] = m.iso_settled_kind
         r["peak_rss_mb"] = result["peak_rss_mb"]
         r["rss_added_mb"] = m.rss_setup
@@ -636,7 +646,8 @@ def print_table(r):
         print(line)
     p = r["modes"].get("predict")
     if p and "iso_change_mismatch_pct" in p:
-        print(f"\nisovalue change, predict: {p['iso_change_frame_kind']} {p['iso_change_ms']:.1f} ms (mismatch "
+        print(f"\nisovalue change at {r['interactive_rate']:g} frames/s, predict: {p['iso_change_frame_kind']} "
+              f"{p['iso_change_ms']:.1f} ms at sample distances {p['iso_change_sample_distances']} (mismatch "
               f"{p['iso_change_mismatch_pct']:.3f} %, depth p99 {p['iso_change_depth_p99_vox']:.3f} voxels against "
               f"full's), then {p['iso_settled_frame_kind']} {p['iso_settled_ms']:.1f} ms")
     fe = r["modes"].get("flying-edges")

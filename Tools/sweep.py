@@ -14,8 +14,10 @@ its own; results go to OUT/data/*.json, then the plots (OUT/*.png) and the table
             intersection, threads, against full traversal of the same frames (256², 24 frames)
   dtheta    0.25°, 1°, 5°, 20° per frame on headsq, engine and the analytic sphere (384², 20 frames)
   size      256², 512², 1024², 1 and 2 threads, on headsq and engine (10 frames)
-  preview   the isovalue change's preview at sample distances 1, 2, 3 against flying edges'
-            re-extraction, on engine (70, 180) and headsq (500, 1150) (512², 90 frames)
+  preview   the isovalue change's preview at sample distances 1, 2, 3 and fitted to a window
+            asking for 15 frames a second (predict's default, AutoAdjustPreviewSampleDistance)
+            against flying edges' re-extraction, on engine (70, 180) and headsq (500, 1150)
+            (512², 10 frames, then 7 isovalue changes)
 Volumes missing from --data-dir are skipped with a message.
 """
 import argparse
@@ -55,8 +57,10 @@ KNOBS = {
     "intersection": {"linear": "IntersectionMode=0", "full-linear": "PredictionEnabled=0,IntersectionMode=0"},
     "threads": {"predict-t1": "NumberOfThreads=1", "full-t1": "PredictionEnabled=0,NumberOfThreads=1"},
 }
-# The preview's sample distances measured (1 is predict's default).
+# The preview's sample distances measured, fixed (variants previewK); predict fits its own
+# to PREVIEW_RATE frames a second (a vtkRenderWindowInteractor's rate while the mouse is down).
 PREVIEW_DISTANCES = (1, 2, 3)
+PREVIEW_RATE = "15"
 ANALYTIC = ["analytic:sphere:128", "analytic:torus:128", "analytic:marschner_lobb:64"]
 
 
@@ -132,9 +136,12 @@ def run_all(a):
         for label in ("headsq-500", "headsq-1150", "engine-70", "engine-180"):
             v = find(label, vols)
             if v:
-                bench(a.out, "preview_" + label, v[1], v[2], 90,
-                      ["--size", "512", "--modes", "full,predict,sparse-only,flying-edges"] +
-                      sum((["--variant", f"preview{k}:PreviewSampleDistance={k}"] for k in PREVIEW_DISTANCES[1:]), []),
+                # The orbit is not what is measured: 10 frames, then the isovalue changes.
+                bench(a.out, "preview_" + label, v[1], v[2], 10,
+                      ["--size", "512", "--modes", "full,predict,flying-edges", "--iso-changes", "7",
+                       "--interactive-rate", PREVIEW_RATE] +
+                      sum((["--variant", f"preview{k}:PreviewSampleDistance={k},AutoAdjustPreviewSampleDistance=0"]
+                           for k in PREVIEW_DISTANCES), []),
                       a.quick)
     if "size" in parts:
         for v in (find("headsq-500", vols), find("engine-70", vols)):
@@ -319,30 +326,45 @@ def report(out):
         fig.tight_layout()
         fig.savefig(os.path.join(out, "scaling.png"), dpi=100)
         plt.close(fig)
-    # The isovalue change's preview against its sample distance
+    # The isovalue change's preview against its sample distance, fixed and fitted
     pv = load(out, "preview_")
     if pv:
-        lines += ["## The isovalue change's preview and its sample distance: 512², medians of 5 changes", "",
+        lines += ["## The isovalue change's preview and its sample distance: 512², medians of the changes", "",
                   "Wall times; flying edges' is its re-extraction and draw. Accuracy: the preview against `full`'s "
-                  "frame of the same change.", "",
+                  "frame of the same change. Distance \"auto\": predict's default, fitted to the window's rate "
+                  "(the distances of the changes in order; the first has no preview to go by).", "",
                   "| scene | distance | preview ms | / flying edges | settled (full) ms | mismatch % | depth p99 vox | "
                   "SSIM |", "|" + "---|" * 8]
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
         for i, (label, r) in enumerate(pv.items()):
             md = r["modes"]
             fe = md["flying-edges"]["iso_change_wall_ms"]
+            rate = r.get("interactive_rate", 5.0)
+
+            def row(name, m):
+                lines.append(f"| {label} | {name} | {m['iso_change_wall_ms']:.1f} | "
+                             f"{m['iso_change_wall_ms'] / fe:.3f} | {m['iso_settled_wall_ms']:.1f} | "
+                             f"{m['iso_change_mismatch_pct']:.3f} | {m['iso_change_depth_p99_vox']:.2f} | "
+                             f"{m['iso_change_ssim']:.3f} |")
             pts = []
             for k in PREVIEW_DISTANCES:
-                m = md["predict" if k == 1 else f"preview{k}"]
-                pts.append((k, m["iso_change_wall_ms"] / fe, m["iso_change_mismatch_pct"], m["iso_change_ssim"]))
-                lines.append(f"| {label} | {k} | {m['iso_change_wall_ms']:.1f} | {m['iso_change_wall_ms'] / fe:.3f} | "
-                             f"{m['iso_settled_wall_ms']:.1f} | {m['iso_change_mismatch_pct']:.3f} | "
-                             f"{m['iso_change_depth_p99_vox']:.2f} | {m['iso_change_ssim']:.3f} |")
+                m = md.get(f"preview{k}") or (md["predict"] if k == 1 else None)
+                if m is None:
+                    continue
+                pts.append((k, m["iso_change_wall_ms"] / fe, m["iso_change_ssim"]))
+                row(str(k), m)
             ks = [p[0] for p in pts]
             a1.plot(ks, [p[1] for p in pts], marker="o", color=f"C{i}", label=label)
-            a2.plot([p[1] for p in pts], [p[3] for p in pts], marker="o", color=f"C{i}", label=label)
-            for k, x, _, y in pts:
+            a2.plot([p[1] for p in pts], [p[2] for p in pts], marker="o", color=f"C{i}", label=label)
+            for k, x, y in pts:
                 a2.annotate(str(k), (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points")
+            auto = md["predict"]
+            if "iso_change_sample_distances" in auto and "preview1" in md:
+                ds = auto["iso_change_sample_distances"]
+                row(f"auto at {rate:g} frames/s: {', '.join(map(str, ds))}", auto)
+                x = auto["iso_change_wall_ms"] / fe
+                a1.plot([sorted(ds)[len(ds) // 2]], [x], marker="*", ms=12, color=f"C{i}", ls="")
+                a2.plot([x], [auto["iso_change_ssim"]], marker="*", ms=12, color=f"C{i}", ls="")
         lines.append("")
         a1.axhline(1 / 3, color="k", lw=0.8, ls="--", label="target 1/3")
         a1.set_xlabel("preview sample distance (pixels)")
@@ -351,7 +373,8 @@ def report(out):
         a2.axvline(1 / 3, color="k", lw=0.8, ls="--")
         a2.set_xlabel("preview / flying edges' re-extraction (wall)")
         a2.set_ylabel("SSIM against full's frame")
-        a2.set_title("labels: sample distance; up and left is better", fontsize=10)
+        a1.set_title("stars: the fitted distance (its median)", fontsize=10)
+        a2.set_title("labels: sample distance; stars: fitted; up and left is better", fontsize=10)
         for ax in (a1, a2):
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7)

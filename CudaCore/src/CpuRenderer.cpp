@@ -302,6 +302,18 @@ Status validate(const FrameRequest& r)
   return Status::Ok;
 }
 
+int previewSampleDistanceFor(const PreviewCost& last, int64_t pixels, double budgetMs, int least, int most)
+{
+  if (last.distance < 1 || last.pixels < 1 || pixels < 1 || !(budgetMs > 0.0))
+    return least;
+  // The last preview's traversal time per ray, times the rays at the distance tried.
+  const double perRayMs = last.traversalMs * double(last.distance) * double(last.distance) / double(last.pixels);
+  for (int k = least; k < most; ++k)
+    if (last.otherMs + perRayMs * double(pixels) / (double(k) * k) <= (k < last.distance ? 0.75 : 1.0) * budgetMs)
+      return k;
+  return std::max(least, most);
+}
+
 Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, FrameParams& params,
   FrameStatistics& stats)
 {
@@ -436,6 +448,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   // A tile holds whole squares of pixelStride: each square's pixels are written by the
   // thread that renders its first pixel, and by no other.
   const int stride = params.pixelStride;
+  stats.sampleDistance = stride;
   const int tile = (std::max(1, tileSize) + stride - 1) / stride * stride;
   const int tilesX = (r.width + tile - 1) / tile, tilesY = (r.height + tile - 1) / tile;
 

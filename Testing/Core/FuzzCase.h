@@ -290,6 +290,11 @@ inline std::string runCase(const uint8_t* data, size_t size, Coverage* coverage 
     // No hit outside the ray's visible span: never nearer than the box entry. A preview's
     // square holds the hit of its first pixel's ray.
     const int k = fr.stats.kind == FrameKind::SparsePreview ? r.previewSampleDistance : 1;
+    if (fr.stats.sampleDistance != k)
+    {
+      why << "frame " << f << ": sample distance " << fr.stats.sampleDistance << ", not " << k;
+      return why.str();
+    }
     FrameParams p;
     p.width = r.width;
     p.height = r.height;

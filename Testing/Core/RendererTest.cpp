@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <random>
@@ -396,6 +397,9 @@ TEST(Renderer, APreviewWithASampleDistanceFillsEachSquareWithItsFirstPixel)
   drag(k, predictedK, previewK, afterK);
 
   ASSERT_EQ(previewK.stats.kind, FrameKind::SparsePreview);
+  EXPECT_EQ(previewK.stats.sampleDistance, k);
+  EXPECT_EQ(predictedK.stats.sampleDistance, 1);
+  EXPECT_EQ(afterK.stats.sampleDistance, 1);
   uint64_t pixels = 0;
   for (uint64_t n : previewK.stats.pixels)
     pixels += n;
@@ -435,6 +439,30 @@ TEST(Renderer, APreviewWithASampleDistanceFillsEachSquareWithItsFirstPixel)
     r.previewSampleDistance = bad;
     EXPECT_EQ(cpu.render(r, bricks, view, st), Status::InvalidSettings) << bad;
   }
+}
+
+// The preview's distance fitted to a time budget: traversal time scales with the rays,
+// the rest does not, and a finer distance than the last must fit 3/4 of the budget.
+TEST(Renderer, APreviewSampleDistanceIsTheLeastThatFitsTheBudget)
+{
+  const int64_t px = 512 * 512;
+  EXPECT_EQ(previewSampleDistanceFor(PreviewCost{}, px, 66.0, 1, 4), 1); // no preview yet
+  const PreviewCost one{ 1, px, 100.0, 10.0 };                            // 110 ms at a ray per pixel
+  EXPECT_EQ(previewSampleDistanceFor(one, px, 0.0, 2, 4), 2);             // no budget: the least
+  EXPECT_EQ(previewSampleDistanceFor(one, px, std::nan(""), 1, 4), 1);
+  EXPECT_EQ(previewSampleDistanceFor(one, px, 200.0, 1, 4), 1);           // fits
+  EXPECT_EQ(previewSampleDistanceFor(one, px, 66.0, 1, 4), 2);            // 10 + 100 / 4 = 35 ms
+  EXPECT_EQ(previewSampleDistanceFor(one, px, 30.0, 1, 4), 3);            // 10 + 100 / 9 = 21 ms
+  EXPECT_EQ(previewSampleDistanceFor(one, px, 15.0, 1, 4), 4);            // 10 + 100 / 16 = 16 ms: none fits
+  EXPECT_EQ(previewSampleDistanceFor(one, px, 5.0, 1, 4), 4);             // the rest alone is over
+  EXPECT_EQ(previewSampleDistanceFor(one, 2 * px, 66.0, 1, 4), 2);        // 10 + 200 / 4 = 60 ms
+  EXPECT_EQ(previewSampleDistanceFor(one, 4 * px, 66.0, 1, 4), 3);        // 10 + 400 / 4 = 110 ms
+  EXPECT_EQ(previewSampleDistanceFor(one, px, 66.0, 3, 2), 3);            // the least wins
+  // At 2, 10 ms of traversal: 40 + 10 = 50 ms at 1, which must fit 3/4 of the budget.
+  const PreviewCost two{ 2, px, 10.0, 10.0 };
+  EXPECT_EQ(previewSampleDistanceFor(two, px, 66.0, 1, 4), 2);  // 50 > 49.5
+  EXPECT_EQ(previewSampleDistanceFor(two, px, 67.0, 1, 4), 1);  // 50 <= 50.25
+  EXPECT_EQ(previewSampleDistanceFor(two, px, 15.0, 1, 4), 3);  // 10 + 40 / 9 = 14.4 ms
 }
 
 TEST(Renderer, BadInputGivesAStatusAndABlankFrameThenRecovers)

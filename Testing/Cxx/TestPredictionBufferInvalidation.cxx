@@ -177,7 +177,9 @@ int TestPredictionBufferInvalidation(int, char*[])
   // 5 frames a second, still is 1 or below) is a sparse preview: sparse-only's first
   // frame of the new state. The next one, interactive still, is the full frame, and the
   // one after it predicted. With PreviewIsovalueChanges off, or in a still render, the
-  // change is a full frame.
+  // change is a full frame. The preview's sample distance is fixed until it is tested
+  // below: adjusted, it would depend on how fast this machine renders.
+  scene.Mapper->AutoAdjustPreviewSampleDistanceOff();
   scene.Mapper->SetStillUpdateRate(1.0);
   scene.Window->SetDesiredUpdateRate(5.0);
   auto expect = [&](const char* what, const char* kind, const char* reason, bool sparseOnly) {
@@ -216,40 +218,67 @@ int TestPredictionBufferInvalidation(int, char*[])
   Turn(scene, state);
   expect("still render", "full (no prediction)", "isovalue changed", false);
 
-  // PreviewSampleDistance 2: each 2 x 2 square of the preview is one colour and depth,
-  // which the ray-per-pixel preview (a new sparse-only mapper) is not; the frame after it
-  // is the full one.
-  scene.Mapper->SetPreviewSampleDistance(2);
-  scene.Window->SetDesiredUpdateRate(5.0);
-  Turn(scene, state);
-  state.Isovalue = 1150.0;
-  Turn(scene, state);
-  {
-    const std::string kind = scene.Mapper->GetLastFrameStatistics()->GetFrameKind();
+  // A preview at sample distance k: each k x k square is one colour and depth, which the
+  // ray-per-pixel preview (a new sparse-only mapper) is not; the statistics say k. The
+  // frame after it is the full one.
+  auto expectSquares = [&](const char* what, int k) {
+    vtkPredictionBufferFrameStatistics* st = scene.Mapper->GetLastFrameStatistics();
+    const std::string kind = st->GetFrameKind();
+    const int distance = st->GetSampleDistance();
     const Frame got = Grab(scene);
     const int w = state.Size[0], h = state.Size[1];
     size_t mixed = 0, hit = 0;
-    for (int y = 0; y < h; ++y)
+    for (int y = 0; y < h && got.Depth.size() == size_t(w) * h; ++y)
       for (int x = 0; x < w; ++x)
       {
-        const size_t i = size_t(y) * w + x, first = size_t(y - y % 2) * w + (x - x % 2);
+        const size_t i = size_t(y) * w + x, first = size_t(y - y % k) * w + (x - x % k);
         mixed += got.Depth[i] != got.Depth[first] || got.Colour[3 * i] != got.Colour[3 * first] ||
           got.Colour[3 * i + 1] != got.Colour[3 * first + 1] || got.Colour[3 * i + 2] != got.Colour[3 * first + 2];
         hit += got.Depth[i] < 1.0f;
       }
     const Difference d = AgainstNewMapper(image, state, scene, true);
-    std::printf("preview, distance 2    kind \"%s\"; %zu of %zu pixels hit, %zu unlike their square's first; "
+    std::printf("%-22s kind \"%s\", sample distance %d; %zu of %zu pixels hit, %zu unlike their square's first; "
                 "against a new sparse-only mapper: %zu colour values differ\n",
-      kind.c_str(), hit, got.Depth.size(), mixed, d.ColourValues);
-    if (kind != "sparse (isovalue preview)" || got.Depth.size() != size_t(w) * h || mixed != 0 || hit < 1000 ||
-      d.ColourValues == 0)
+      what, kind.c_str(), distance, hit, got.Depth.size(), mixed, d.ColourValues);
+    if (kind != "sparse (isovalue preview)" || distance != k || got.Depth.size() != size_t(w) * h || mixed != 0 ||
+      hit < 1000 || d.ColourValues == 0)
     {
-      std::cerr << "PreviewSampleDistance 2: expected a preview of uniform 2 x 2 squares with hits, unlike the "
-                   "ray-per-pixel preview.\n";
+      std::cerr << what << ": expected a preview of uniform " << k << " x " << k
+                << " squares with hits, unlike the ray-per-pixel preview.\n";
       failed = 1;
     }
-  }
+    Turn(scene, state);
+    expect("after it", "full (no prediction)", "after a sparse preview", false);
+  };
+  scene.Mapper->SetPreviewSampleDistance(2);
+  scene.Window->SetDesiredUpdateRate(5.0);
   Turn(scene, state);
-  expect("after it", "full (no prediction)", "after a sparse preview", false);
+  state.Isovalue = 1150.0;
+  Turn(scene, state);
+  expectSquares("preview, distance 2", 2);
+
+  // AutoAdjustPreviewSampleDistance. A window that asks for a million frames a second
+  // leaves the volume a microsecond, which no preview fits: the next one takes
+  // MaximumPreviewSampleDistance. With 1000 s (a window rate of 1e-3, above a still rate
+  // of 1e-4) the least distance fits again: a ray per pixel, a new sparse-only mapper's
+  // frame.
+  scene.Mapper->AutoAdjustPreviewSampleDistanceOn();
+  scene.Mapper->SetPreviewSampleDistance(1);
+  scene.Mapper->SetMaximumPreviewSampleDistance(3);
+  scene.Window->SetDesiredUpdateRate(1e6);
+  state.Isovalue = 500.0;
+  Turn(scene, state);
+  expectSquares("over its time", 3);
+  scene.Mapper->SetStillUpdateRate(1e-4);
+  scene.Window->SetDesiredUpdateRate(1e-3);
+  state.Isovalue = 1150.0;
+  Turn(scene, state);
+  if (scene.Mapper->GetLastFrameStatistics()->GetSampleDistance() != 1)
+  {
+    std::cerr << "a preview with 1000 s to go by: sample distance "
+              << scene.Mapper->GetLastFrameStatistics()->GetSampleDistance() << ", expected 1.\n";
+    failed = 1;
+  }
+  expect("within its time", "sparse (isovalue preview)", "isovalue changed", true);
   return failed;
 }

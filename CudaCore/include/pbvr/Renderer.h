@@ -53,6 +53,7 @@ struct FrameStatistics
   InvalidationReason invalidation = InvalidationReason::None;
   uint64_t frameIndex = 0;
   int motionRadius = -1;      ///< the screen-motion bound the predicted pixels used, pixels; -1 none
+  int sampleDistance = 1;     ///< the side of the pixel squares one ray filled (FrameParams::pixelStride)
   bool reprojected = false;   ///< the prediction was reprojected into this frame's view
   size_t bufferBytes = 0;     ///< prediction buffer (and reprojection) + output images + bricks
 };
@@ -118,6 +119,23 @@ inline Camera cameraOf(const FrameRequest& r)
 {
   return makeCamera(r.indexToWorld, r.worldToClip, r.eyeWorld, r.parallel, r.volume.spacing);
 }
+
+/// What a view's last SparsePreview took: its sample distance (FrameStatistics::
+/// sampleDistance; 0: no preview yet) and pixels, its traversal's time without a brick
+/// rebuild (a one-off), and the rest of its time (display, depth read-back).
+struct PreviewCost
+{
+  int distance = 0;
+  int64_t pixels = 0;
+  double traversalMs = 0.0, otherMs = 0.0;
+};
+
+/// The least preview sample distance in [least, most] at which `last` would have fitted
+/// `budgetMs` with `pixels` pixels: the traversal's time scales with the rays (1 /
+/// distance^2 of the pixels), the rest does not. A finer distance than the last one must
+/// fit 3/4 of the budget, so that one slow frame does not make a drag's previews
+/// alternate. Without a last preview or a budget: `least`; when nothing fits: `most`.
+int previewSampleDistanceFor(const PreviewCost& last, int64_t pixels, double budgetMs, int least, int most);
 
 /// Shared host part of a frame: validates the request, brings bricks up to date, plans
 /// the frame with the view's prediction buffer and fills `params`.
