@@ -188,7 +188,9 @@ struct vtkPredictionBufferVolumeMapper::Internals
     vtkSmartPointer<vtkTextureObject> colour, depth;
     std::unique_ptr<vtkOpenGLQuadHelper> quad;
     int width = 0, height = 0;
-    pbvr::PreviewCost lastPreview; // AutoAdjustPreviewSampleDistance
+    // AutoAdjustPreviewSampleDistance: the last preview's cost, and the last full frame's
+    // (every ray traversed in full: dearer than a preview), which the first preview goes by.
+    pbvr::PreviewCost lastPreview, lastFullFrame;
     // Single-sample depth buffer that a multisampled framebuffer's depth is resolved into.
     GLuint resolveFramebuffer = 0, resolveDepth = 0;
     GLint resolveFormat = 0, resolveWidth = 0, resolveHeight = 0;
@@ -628,7 +630,8 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   in.lastRenderer = ren;
   static_assert(pbvr::kMaxPreviewSampleDistance == 16, "the clamps of the preview's sample distances");
   req.previewSampleDistance = this->AutoAdjustPreviewSampleDistance
-    ? pbvr::previewSampleDistanceFor(vs.lastPreview, int64_t(width) * height, 1e3 * vol->GetAllocatedRenderTime(),
+    ? pbvr::previewSampleDistanceFor(vs.lastPreview.distance > 0 ? vs.lastPreview : vs.lastFullFrame,
+        int64_t(width) * height, 1e3 * vol->GetAllocatedRenderTime(),
         this->PreviewSampleDistance, this->MaximumPreviewSampleDistance)
     : this->PreviewSampleDistance;
   vs.view.prediction.maxPredictionAngleDeg = float(this->MaximumPredictionAngle);
@@ -752,9 +755,12 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   vs.height = height;
 
   const double frameMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  const pbvr::PreviewCost cost{ fs.sampleDistance, int64_t(width) * height, fs.timeMs - fs.brickBuildMs,
+    std::max(0.0, frameMs - fs.timeMs) };
   if (fs.kind == pbvr::FrameKind::SparsePreview)
-    vs.lastPreview = { fs.sampleDistance, int64_t(width) * height, fs.timeMs - fs.brickBuildMs,
-      std::max(0.0, frameMs - fs.timeMs) };
+    vs.lastPreview = cost;
+  else if (fs.kind != pbvr::FrameKind::Predicted)
+    vs.lastFullFrame = cost;
   using pbvr::TraversalKind;
   in.stats->SetValues(vtkTypeInt64(fs.pixels[int(TraversalKind::None)]), vtkTypeInt64(fs.pixels[int(TraversalKind::Full)]),
     vtkTypeInt64(fs.pixels[int(TraversalKind::Sparse)]), vtkTypeInt64(fs.pixels[int(TraversalKind::Local)]),

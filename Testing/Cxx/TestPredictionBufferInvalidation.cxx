@@ -280,5 +280,27 @@ int TestPredictionBufferInvalidation(int, char*[])
     failed = 1;
   }
   expect("within its time", "sparse (isovalue preview)", "isovalue changed", true);
+
+  // A view's first preview goes by the view's last full frame: with a microsecond, the
+  // maximum at once.
+  {
+    IsoScene first(image, 500.0);
+    SetObliqueCamera(first.Renderer, image);
+    first.Window->SetSize(state.Size[0], state.Size[1]);
+    first.Window->Render();
+    first.Mapper->SetStillUpdateRate(1.0);
+    first.Mapper->SetMaximumPreviewSampleDistance(3);
+    first.Window->SetDesiredUpdateRate(1e6);
+    first.Property->GetIsoSurfaceValues()->SetValue(0, 1150.0);
+    first.Window->Render();
+    vtkPredictionBufferFrameStatistics* st = first.Mapper->GetLastFrameStatistics();
+    std::printf("a view's first preview  kind \"%s\", sample distance %d\n", st->GetFrameKind(),
+      st->GetSampleDistance());
+    if (std::string(st->GetFrameKind()) != "sparse (isovalue preview)" || st->GetSampleDistance() != 3)
+    {
+      std::cerr << "a view's first preview, after a full frame, with a microsecond: expected sample distance 3.\n";
+      failed = 1;
+    }
+  }
   return failed;
 }
