@@ -318,7 +318,7 @@ public:
   /// distance than the last one must fit three quarters of the time, so that one slow
   /// frame does not make a dragged slider's previews alternate. A view's first preview
   /// goes by the view's last full frame instead, which traversed every ray in full and
-  /// cost more than a preview does (1.5-1.8x in performance.md's runs), and without one
+  /// cost more than a preview does (1.5-2.0x in performance.md's runs), and without one
   /// takes PreviewSampleDistance. The statistics' SampleDistance says what a frame took.
   vtkSetMacro(AutoAdjustPreviewSampleDistance, bool);
   vtkGetMacro(AutoAdjustPreviewSampleDistance, bool);

@@ -332,7 +332,7 @@ def report(out):
         lines += ["## The isovalue change's preview and its sample distance: 512², medians of the changes", "",
                   "Wall times; flying edges' is its re-extraction and draw. Accuracy: the preview against `full`'s "
                   "frame of the same change. Distance \"auto\": predict's default, fitted to the window's rate "
-                  "(the distances of the changes in order; the first has no preview to go by).", "",
+                  "(the distances of the changes in order; the first goes by the last full frame).", "",
                   "| scene | distance | preview ms | / flying edges | settled (full) ms | mismatch % | depth p99 vox | "
                   "SSIM |", "|" + "---|" * 8]
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
