@@ -66,6 +66,11 @@ check(pred["iso_change_frame_kind"] == "sparse (isovalue preview)" and pred["iso
 walls = sorted(pred["iso_change_walls_ms"])
 check(r["iso_changes"] == 5 and len(walls) == 5 and abs(pred["iso_change_wall_ms"] - walls[2]) < 1e-3,
       f"the isovalue change's latency is the median of {r['iso_changes']} changes: {walls}")
+# At 96² a preview takes milliseconds, far inside the 200 ms of 5 frames a second: the
+# fitted distance is a ray per pixel, and the preview sparse-only's frame (below).
+check(r["interactive_rate"] == 5.0 and pred["iso_change_sample_distances"] == [1] * 5,
+      f"at {r['interactive_rate']} frames a second every preview traces each pixel: "
+      f"{pred['iso_change_sample_distances']}")
 check(full["iso_change_frame_kind"].startswith("full") and full["iso_change_mismatch_pct"] == 0,
       f"full's isovalue change stays full (the reference): {full['iso_change_frame_kind']}")
 check(0 <= pred["iso_change_mismatch_pct"] < 3.0 and pred["iso_change_depth_p99_vox"] >= 0
