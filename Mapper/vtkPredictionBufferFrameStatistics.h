@@ -49,8 +49,9 @@ public:
   vtkGetMacro(OpaqueDepthUsed, bool);
   ///@}
 
-  /// The side of the pixel squares one ray filled: the preview's sample distance in a
-  /// preview on the CPU (vtkPredictionBufferVolumeMapper::PreviewSampleDistance), else 1.
+  /// The side of the pixel squares one ray filled: in a preview on the CPU the sample
+  /// distance it took (vtkPredictionBufferVolumeMapper::PreviewSampleDistance, or the one
+  /// AutoAdjustPreviewSampleDistance chose), else 1.
   vtkGetMacro(SampleDistance, int);
 
   /// Pixels that hit the surface.
