@@ -54,14 +54,17 @@ struct Totals
     cells += px.counters.cells;
     bricksSkipped += px.counters.bricksSkipped;
   }
-  void add(const Totals& t)
+  /// Adds these sums into `into`: another tile's totals, or the frame's FrameStatistics
+  /// (which has the same fields).
+  template <class S>
+  void addTo(S& into) const
   {
     for (int k = 0; k < int(TraversalKind::Count); ++k)
-      pixels[k] += t.pixels[k];
-    hits += t.hits;
-    samples += t.samples;
-    cells += t.cells;
-    bricksSkipped += t.bricksSkipped;
+      into.pixels[k] += pixels[k];
+    into.hits += hits;
+    into.samples += samples;
+    into.cells += cells;
+    into.bricksSkipped += bricksSkipped;
   }
 };
 
@@ -479,7 +482,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
             local.add(renderPixel(vol, grid, params, out, x, y), 1);
         }
       }
-      totals.local().add(local);
+      local.addTo(totals.local());
     };
     const tbb::blocked_range<int> all(0, tilesX * tilesY);
     if (threads_ > 0)
@@ -492,14 +495,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   });
 
   // Integer sums: the same totals whatever the order the tiles finished in.
-  totals.combine_each([&](const Totals& t) {
-    for (int k = 0; k < int(TraversalKind::Count); ++k)
-      stats.pixels[k] += t.pixels[k];
-    stats.hits += t.hits;
-    stats.samples += t.samples;
-    stats.cells += t.cells;
-    stats.bricksSkipped += t.bricksSkipped;
-  });
+  totals.combine_each([&](const Totals& t) { t.addTo(stats); });
   view.prediction.endFrame();
   stats.timeMs = msSince(t0);
   return Status::Ok;
