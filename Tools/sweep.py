@@ -339,7 +339,7 @@ def report(out):
         for i, (label, r) in enumerate(pv.items()):
             md = r["modes"]
             fe = md["flying-edges"]["iso_change_wall_ms"]
-            rate = r.get("interactive_rate", 5.0)
+            rate = r["interactive_rate"]
 
             def row(name, m):
                 lines.append(f"| {label} | {name} | {m['iso_change_wall_ms']:.1f} | "
@@ -348,9 +348,7 @@ def report(out):
                              f"{m['iso_change_ssim']:.3f} |")
             pts = []
             for k in PREVIEW_DISTANCES:
-                m = md.get(f"preview{k}") or (md["predict"] if k == 1 else None)
-                if m is None:
-                    continue
+                m = md[f"preview{k}"]
                 pts.append((k, m["iso_change_wall_ms"] / fe, m["iso_change_ssim"]))
                 row(str(k), m)
             ks = [p[0] for p in pts]
@@ -359,12 +357,11 @@ def report(out):
             for k, x, y in pts:
                 a2.annotate(str(k), (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points")
             auto = md["predict"]
-            if "iso_change_sample_distances" in auto and "preview1" in md:
-                ds = auto["iso_change_sample_distances"]
-                row(f"auto at {rate:g} frames/s: {', '.join(map(str, ds))}", auto)
-                x = auto["iso_change_wall_ms"] / fe
-                a1.plot([sorted(ds)[len(ds) // 2]], [x], marker="*", ms=12, color=f"C{i}", ls="")
-                a2.plot([x], [auto["iso_change_ssim"]], marker="*", ms=12, color=f"C{i}", ls="")
+            ds = auto["iso_change_sample_distances"]
+            row(f"auto at {rate:g} frames/s: {', '.join(map(str, ds))}", auto)
+            x = auto["iso_change_wall_ms"] / fe
+            a1.plot([sorted(ds)[len(ds) // 2]], [x], marker="*", ms=12, color=f"C{i}", ls="")
+            a2.plot([x], [auto["iso_change_ssim"]], marker="*", ms=12, color=f"C{i}", ls="")
         lines.append("")
         a1.axhline(1 / 3, color="k", lw=0.8, ls="--", label="target 1/3")
         a1.set_xlabel("preview sample distance (pixels)")
