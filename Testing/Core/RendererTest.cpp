@@ -374,7 +374,7 @@ TEST(Renderer, APreviewWithASampleDistanceFillsEachSquareWithItsFirstPixel)
     f.rgba = v.rgba;
     f.depth = v.depth;
   };
-  // The same drag, with a ray per pixel (`one`) and with squares of k (`squares`).
+  // The same drag at a sample distance of `distance`: 1 (a ray per pixel) and k below.
   auto drag = [&](int distance, Frame& predicted, Frame& preview, Frame& after) {
     CpuRenderer cpu(2);
     VolumeBricks bricks;
