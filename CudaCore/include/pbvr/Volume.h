@@ -97,6 +97,15 @@ struct VolumeView
   glm::ivec3 dims{ 0 };
   glm::i64vec3 strides{ 0 };
   glm::vec3 spacing{ 1.0f };
+  /// From a cell's first corner to its far corner on each axis: the stride, or zero on an
+  /// axis of one voxel, whose one degenerate cell repeats its voxel. Known once per volume
+  /// rather than tested for every cell: a cell below cellCount() always has its far
+  /// corner inside the volume on an axis of two voxels or more.
+  glm::i64vec3 cornerSteps{ 0 };
+  /// The largest coordinate and the last cell on each axis, for sample's clamp: also
+  /// known once per volume, not converted from dims for every sample.
+  glm::vec3 upper{ 0.0f };
+  glm::ivec3 lastCell{ 0 };
 
   VolumeView() = default;
   explicit VolumeView(const VolumeDesc& d)
@@ -104,6 +113,9 @@ struct VolumeView
     , dims(d.dims)
     , strides(d.effectiveStrides())
     , spacing(d.spacing)
+    , cornerSteps(d.dims.x > 1 ? strides.x : 0, d.dims.y > 1 ? strides.y : 0, d.dims.z > 1 ? strides.z : 0)
+    , upper(glm::vec3(d.dims - 1))
+    , lastCell(cellCount() - 1)
   {
   }
 
@@ -124,15 +136,13 @@ struct VolumeView
     return data + (int64_t(c.x) * strides.x + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z);
   }
 
-  /// The 8 corner values of cell c (clamped at the faces of the volume).
+  /// The 8 corner values of cell c, a cell of the volume (0 <= c < cellCount()).
   PBVR_FORCEINLINE PBVR_HOSTDEV void cellCorners(glm::ivec3 c, Real v[8]) const
   {
-    // One base offset and three steps (zero on an axis of one voxel) instead of eight
-    // three-term offsets: this runs for every cell and every sample.
+    // One base offset and three steps instead of eight three-term offsets: this runs for
+    // every cell and every sample.
     const T* p = address(c);
-    const int64_t dx = c.x + 1 < dims.x ? strides.x : 0;
-    const int64_t dy = c.y + 1 < dims.y ? strides.y : 0;
-    const int64_t dz = c.z + 1 < dims.z ? strides.z : 0;
+    const int64_t dx = cornerSteps.x, dy = cornerSteps.y, dz = cornerSteps.z;
     v[0] = Real(p[0]);
     v[1] = Real(p[dx]);
     v[2] = Real(p[dy]);
@@ -153,12 +163,10 @@ struct VolumeView
   /// Trilinear sample at index-space point p with clamp addressing.
   PBVR_FORCEINLINE PBVR_HOSTDEV Real sample(glm::vec3 p) const
   {
-    const glm::vec3 q = { clampf(p.x, 0.0f, float(dims.x - 1)), clampf(p.y, 0.0f, float(dims.y - 1)),
-      clampf(p.z, 0.0f, float(dims.z - 1)) };
+    const glm::vec3 q = { clampf(p.x, 0.0f, upper.x), clampf(p.y, 0.0f, upper.y), clampf(p.z, 0.0f, upper.z) };
     // q >= 0, so truncation is floor (floorf is a library call on x86-64 without SSE4.1),
     // and q <= dims - 1, so only the last voxel plane needs the cell below it: cellOf(q).
-    const glm::ivec3 n = cellCount();
-    const glm::ivec3 c = { glm::min(int(q.x), n.x - 1), glm::min(int(q.y), n.y - 1), glm::min(int(q.z), n.z - 1) };
+    const glm::ivec3 c = { glm::min(int(q.x), lastCell.x), glm::min(int(q.y), lastCell.y), glm::min(int(q.z), lastCell.z) };
     Real v[8];
     cellCorners(c, v);
     return trilinear(v, glm::min(q - glm::vec3(c), glm::vec3(1.0f)));
