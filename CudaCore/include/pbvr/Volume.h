@@ -106,6 +106,8 @@ struct VolumeView
   /// known once per volume, not converted from dims for every sample.
   glm::vec3 upper{ 0.0f };
   glm::ivec3 lastCell{ 0 };
+  // cornerSteps, upper and lastCell are set by the constructor from a VolumeDesc. A view
+  // whose fields are filled in one by one can only use at() and native().
 
   VolumeView() = default;
   explicit VolumeView(const VolumeDesc& d)
