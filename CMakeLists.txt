@@ -36,14 +36,18 @@ message(STATUS "pbvr: CUDA parts ${PBVR_HAVE_CUDA} (PBVR_CUDA=${PBVR_CUDA})")
 # the compiler's baseline, which runs on every x86-64; x86-64-v3 (AVX2, FMA) or native
 # make a build for the machines that have them only. x86-64-v3 took 7-8 % less time per
 # frame, predicted or full (performance.md, the twelfth pass), and its frames differ from
-# the baseline's in the last bits (fused multiply-adds). Everything is compiled alike, so
-# no inline function exists in two instruction sets.
+# the baseline's in the last bits (fused multiply-adds). Everything is then compiled
+# alike, and the run-time copy below is not built.
 set(PBVR_CPU_ARCH "" CACHE STRING "GCC -march for all CPU code (empty: the compiler's baseline)")
 if(PBVR_CPU_ARCH)
   add_compile_options("$<$<COMPILE_LANGUAGE:C,CXX>:-march=${PBVR_CPU_ARCH}>"
     "$<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-march=${PBVR_CPU_ARCH}>")
   message(STATUS "pbvr: CPU code for -march=${PBVR_CPU_ARCH}")
 endif()
+# Without PBVR_CPU_ARCH, x86-64 builds carry a second copy of the per-pixel code for
+# x86-64-v3 and use it where the processor has it (CudaCore/CMakeLists.txt): fewer
+# instructions, the same frames to the bit.
+option(PBVR_CPU_DISPATCH "Add an x86-64-v3 copy of the CPU code, chosen at run time" ON)
 
 find_package(glm CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED)

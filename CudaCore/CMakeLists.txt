@@ -13,6 +13,7 @@ target_compile_features(pbvr_core INTERFACE cxx_std_17)
 
 add_library(pbvr_cpu
   src/CpuRenderer.cpp
+  src/CpuKernels.cpp
   src/PredictionBuffer.cpp
   src/VolumeBricks.cpp)
 add_library(pbvr::cpu ALIAS pbvr_cpu)
@@ -25,6 +26,29 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_link_options(pbvr_cpu PRIVATE "LINKER:-Bsymbolic-functions")
 endif()
 target_compile_options(pbvr_cpu PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
+
+# Run-time dispatch (CpuKernels.h): a second copy of the per-pixel code for x86-64-v3, in
+# a library of its own whose version script exports only its table. The copies' inline
+# functions have the same names; in one library the linker would keep one of each, and
+# the baseline copy could end up calling AVX2 code. Here each library keeps its own.
+# -ffp-contract=off: no fused multiply-adds, so both copies give the same frames.
+set(PBVR_HAVE_CPU_V3 OFF)
+if(PBVR_CPU_DISPATCH AND NOT PBVR_CPU_ARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND
+    CMAKE_CXX_COMPILER_ID MATCHES "^(GNU|Clang)$" AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  set(PBVR_HAVE_CPU_V3 ON)
+  add_library(pbvr_cpu_v3 SHARED src/CpuKernels.cpp)
+  target_link_libraries(pbvr_cpu_v3 PRIVATE pbvr_core)
+  target_compile_definitions(pbvr_cpu_v3 PRIVATE PBVR_CPU_KERNELS=pbvrCpuKernelsV3)
+  target_compile_options(pbvr_cpu_v3 PRIVATE -march=x86-64-v3 -ffp-contract=off -Wall -Wextra)
+  set(map "${CMAKE_CURRENT_SOURCE_DIR}/src/CpuKernelsV3.map")
+  target_link_options(pbvr_cpu_v3 PRIVATE "LINKER:--version-script=${map}")
+  set_target_properties(pbvr_cpu_v3 PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON LINK_DEPENDS "${map}")
+  target_link_libraries(pbvr_cpu PRIVATE pbvr_cpu_v3)
+  target_compile_definitions(pbvr_cpu PRIVATE PBVR_HAVE_CPU_V3)
+  install(TARGETS pbvr_cpu_v3 EXPORT PBVR)
+endif()
+message(STATUS "pbvr: x86-64-v3 copy of the CPU code, chosen at run time: ${PBVR_HAVE_CPU_V3}")
 
 # The CUDA backend (pbvr::cuda, pbvr/CudaRenderer.h). Its header is plain C++, so the
 # mapper and the tests link this library in every build: with CUDA it is the renderer

@@ -1,5 +1,7 @@
 #include "pbvr/Renderer.h"
 
+#include "CpuKernels.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/combinable.h>
 #include <tbb/parallel_for.h>
@@ -40,69 +42,56 @@ glm::vec3 boxPoint(int i, glm::vec3 boxHi)
   return 0.5f * glm::vec3(float(i % 3), float((i / 3) % 3), float(i / 9)) * boxHi;
 }
 
-struct Totals
+const CpuKernels& kernelsOf(CpuCode code)
 {
-  uint64_t pixels[int(TraversalKind::Count)] = {};
-  uint64_t hits = 0, samples = 0, cells = 0, bricksSkipped = 0;
-
-  /// One ray's work, shown in `area` pixels.
-  void add(const PixelResult& px, uint64_t area)
-  {
-    pixels[int(px.kind)] += area;
-    hits += px.hit ? area : 0;
-    samples += px.counters.samples;
-    cells += px.counters.cells;
-    bricksSkipped += px.counters.bricksSkipped;
-  }
-  /// Adds these sums into `into`: another tile's totals, or the frame's FrameStatistics
-  /// (which has the same fields).
-  template <class S>
-  void addTo(S& into) const
-  {
-    for (int k = 0; k < int(TraversalKind::Count); ++k)
-      into.pixels[k] += pixels[k];
-    into.hits += hits;
-    into.samples += samples;
-    into.cells += cells;
-    into.bricksSkipped += bricksSkipped;
-  }
-};
-
-/// The pixels [x0, x1) x [y0, y1) of a frame with FrameParams::pixelStride k > 1 (x0 and
-/// y0 multiples of k): the first pixel of each k x k square is rendered and its outputs
-/// fill the square. The statistics count each square's pixels under its ray's traversal
-/// and hit, and the ray's work once.
-template <class V>
-void renderSquares(const V& vol, const BrickGrid& grid, const FrameParams& p, const FrameBuffers& out, int x0, int y0,
-  int x1, int y1, Totals& local)
-{
-  const int k = p.pixelStride;
-  for (int y = y0; y < y1; y += k)
-    for (int x = x0; x < x1; x += k)
-    {
-      const PixelResult px = renderPixel(vol, grid, p, out, x, y);
-      const int64_t from = int64_t(y) * p.width + x;
-      const int w = std::min(k, x1 - x), h = std::min(k, y1 - y);
-      for (int dy = 0; dy < h; ++dy)
-        for (int dx = 0; dx < w; ++dx)
-        {
-          const int64_t to = from + int64_t(dy) * p.width + dx;
-          if (to == from)
-            continue;
-          if (out.rgba)
-            std::memcpy(out.rgba + 4 * to, out.rgba + 4 * from, 4);
-          if (out.depth)
-            out.depth[to] = out.depth[from];
-          if (out.traversal)
-            out.traversal[to] = out.traversal[from];
-          if (out.predictionOut)
-            out.predictionOut[to] = out.predictionOut[from];
-        }
-      local.add(px, uint64_t(w) * uint64_t(h));
-    }
+#if defined(PBVR_HAVE_CPU_V3)
+  if (code == CpuCode::X86_64_V3)
+    return pbvrCpuKernelsV3;
+#endif
+  (void)code;
+  return pbvrCpuKernelsBaseline;
 }
 
 } // namespace
+
+bool cpuCodeRuns(CpuCode code)
+{
+  switch (code)
+  {
+    case CpuCode::Baseline: return true;
+    case CpuCode::X86_64_V3:
+#if defined(PBVR_HAVE_CPU_V3)
+      return __builtin_cpu_supports("x86-64-v3");
+#else
+      return false;
+#endif
+  }
+  return false;
+}
+
+CpuCode bestCpuCode()
+{
+  static const CpuCode best = cpuCodeRuns(CpuCode::X86_64_V3) ? CpuCode::X86_64_V3 : CpuCode::Baseline;
+  return best;
+}
+
+const char* toString(CpuCode code)
+{
+  return code == CpuCode::X86_64_V3 ? "x86-64-v3" : "baseline";
+}
+
+bool CpuRenderer::setCode(CpuCode code)
+{
+  if (!cpuCodeRuns(code))
+    return false;
+  code_ = code;
+  return true;
+}
+
+double sampleCostNs(const VolumeDesc& desc, int hits)
+{
+  return kernelsOf(bestCpuCode()).sampleCostNs(desc, hits);
+}
 
 void blankView(const FrameRequest& r, View& view)
 {
@@ -176,45 +165,6 @@ void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int h
     lo = glm::ivec2(1);
     hi = glm::ivec2(0); // the box is off screen: no pixel sees it
   }
-}
-
-double sampleCostNs(const VolumeDesc& desc, int hits)
-{
-  return visitVolume(desc, [&](auto vol) {
-    using Real = typename decltype(vol)::Real;
-    const glm::vec3 hi = glm::max(glm::vec3(vol.dims - 1), glm::vec3(0.0f));
-    uint32_t state = 12345u;
-    auto next = [&] {
-      state = state * 1664525u + 1013904223u;
-      return float(state >> 8) * (1.0f / 16777216.0f);
-    };
-    Real sink = Real(0);
-    const auto t0 = Clock::now();
-    for (int h = 0; h < hits; ++h)
-    {
-      const glm::vec3 p(next() * hi.x, next() * hi.y, next() * hi.z);
-      const glm::vec3 d = glm::normalize(glm::vec3(next() - 0.5f, next() - 0.5f, next() - 0.5f) + 1e-3f);
-      float ta = 0.0f, tb = 3.0f;
-      const Real fa = vol.sample(p), fb = vol.sample(p + tb * d), mid = Real(0.5) * (fa + fb);
-      sink += fa + fb;
-      for (int i = 0; i < 5; ++i)
-      {
-        // Each step depends on the last one's value, as bisection's does; hits do not
-        // depend on each other, as pixels do not.
-        const float tm = 0.5f * (ta + tb);
-        const Real f = vol.sample(p + tm * d);
-        sink += f;
-        (f > mid ? tb : ta) = tm;
-      }
-      const glm::vec<3, Real> g = vol.gradient(p + ta * d, 2);
-      sink += g.x + g.y + g.z;
-    }
-    const double ms = msSince(t0);
-    // Keep the work: a result the optimiser could prove unused would not be computed.
-    volatile Real keep = sink;
-    (void)keep;
-    return ms * 1e6 / (13.0 * double(hits));
-  });
 }
 
 void reproject(const FrameParams& now, const float* in, float* out)
@@ -445,7 +395,6 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   out.rgba = view.rgba.data();
   out.depth = view.depth.data();
   out.traversal = view.traversal.data();
-  const BrickGrid grid = bricks.grid();
 
   tbb::combinable<Totals> totals;
   // A tile holds whole squares of pixelStride: each square's pixels are written by the
@@ -455,44 +404,21 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   const int tile = (std::max(1, tileSize) + stride - 1) / stride * stride;
   const int tilesX = (r.width + tile - 1) / tile, tilesY = (r.height + tile - 1) / tile;
 
-  visitVolume(r.volume, [&](auto vol) {
-    auto body = [&](const tbb::blocked_range<int>& range) {
-      Totals local;
-      for (int t = range.begin(); t != range.end(); ++t)
-      {
-        const int x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
-        const int x1 = std::min(x0 + tile, r.width), y1 = std::min(y0 + tile, r.height);
-        if (stride > 1)
-        {
-          renderSquares(vol, grid, params, out, x0, y0, x1, y1, local);
-          continue;
-        }
-        for (int y = y0; y < y1; ++y)
-        {
-          // The row's pixels outside the box's screen rectangle are written as fills:
-          // renderPixel would give each the same outputs.
-          const bool rowSees = y >= params.boxLo.y && y <= params.boxHi.y;
-          const int xa = rowSees ? std::clamp(params.boxLo.x, x0, x1) : x1;
-          const int xb = rowSees ? std::clamp(params.boxHi.x + 1, xa, x1) : x1;
-          const int64_t row = int64_t(y) * r.width;
-          writeOutsideBox(out, row + x0, xa - x0);
-          writeOutsideBox(out, row + xb, x1 - xb);
-          local.pixels[int(TraversalKind::None)] += uint64_t((xa - x0) + (x1 - xb));
-          for (int x = xa; x < xb; ++x)
-            local.add(renderPixel(vol, grid, params, out, x, y), 1);
-        }
-      }
-      local.addTo(totals.local());
-    };
-    const tbb::blocked_range<int> all(0, tilesX * tilesY);
-    if (threads_ > 0)
-    {
-      tbb::task_arena arena(threads_);
-      arena.execute([&] { tbb::parallel_for(all, body); });
-    }
-    else
-      tbb::parallel_for(all, body);
-  });
+  const TileJob job{ &r.volume, bricks.grid(), &params, out, tile, tilesX };
+  const CpuKernels& kernels = kernelsOf(code_);
+  auto body = [&](const tbb::blocked_range<int>& range) {
+    Totals local;
+    kernels.renderTiles(job, range.begin(), range.end(), local);
+    local.addTo(totals.local());
+  };
+  const tbb::blocked_range<int> all(0, tilesX * tilesY);
+  if (threads_ > 0)
+  {
+    tbb::task_arena arena(threads_);
+    arena.execute([&] { tbb::parallel_for(all, body); });
+  }
+  else
+    tbb::parallel_for(all, body);
 
   // Integer sums: the same totals whatever the order the tiles finished in.
   totals.combine_each([&](const Totals& t) { t.addTo(stats); });

@@ -5,6 +5,7 @@ include(GoogleTest)
 add_executable(pbvrCoreTests
   BricksTest.cpp
   CellWalkTest.cpp
+  CpuCodeTest.cpp
   ExtremesTest.cpp
   FuzzTest.cpp
   NormalsTest.cpp
@@ -31,3 +32,10 @@ target_link_libraries(pbvrCudaTests PRIVATE pbvr::cuda GTest::gtest GTest::gtest
 target_include_directories(pbvrCudaTests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/../Device)
 target_compile_definitions(pbvrCudaTests PRIVATE PBVR_DATA_DIR="${PBVR_DATA_DIR}")
 gtest_discover_tests(pbvrCudaTests TEST_PREFIX "cuda." DISCOVERY_TIMEOUT 60)
+
+# The x86-64-v3 copy of the CPU code loads safely where it cannot run (CheckCpuV3Library.cmake).
+if(TARGET pbvr_cpu_v3)
+  add_test(NAME core.CpuV3LibraryExportsItsTableAloneAndRunsNothingOnLoad
+    COMMAND ${CMAKE_COMMAND} -DLIB=$<TARGET_FILE:pbvr_cpu_v3> -DNM=${CMAKE_NM} -DREADELF=${CMAKE_READELF}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckCpuV3Library.cmake)
+endif()

@@ -82,6 +82,21 @@ public:
 /// The CPU backend: oneTBB over image tiles, the same renderPixel as the CUDA kernel.
 /// Output is bitwise identical for any thread count (pixels are independent and the
 /// statistics are integer sums).
+/// The instruction set the CPU backend's per-pixel code was compiled for. Each gives the
+/// same frames to the bit (its copy is built without fused multiply-adds); x86-64-v3
+/// (AVX2, BMI2, ...) takes fewer instructions (performance.md, the fourteenth pass). Its
+/// copy exists in x86-64 builds with PBVR_CPU_DISPATCH on.
+enum class CpuCode : uint8_t
+{
+  Baseline, ///< the compiler's baseline (or PBVR_CPU_ARCH): runs everywhere the build does
+  X86_64_V3
+};
+const char* toString(CpuCode code);
+/// Whether this build has the code and this processor can run it.
+bool cpuCodeRuns(CpuCode code);
+/// The fastest code that runs here: what a CpuRenderer starts with.
+CpuCode bestCpuCode();
+
 class CpuRenderer : public Renderer
 {
 public:
@@ -95,10 +110,15 @@ public:
   int threads() const { return threads_; }
   /// Tile edge in pixels (the unit of parallel work).
   int tileSize = 16;
+  CpuCode code() const { return code_; }
+  /// Renders with `code` from the next frame on; false (and no change) where it does not
+  /// run (cpuCodeRuns).
+  bool setCode(CpuCode code);
   Status render(const FrameRequest& request, VolumeBricks& bricks, View& view, FrameStatistics& stats) override;
 
 private:
   int threads_;
+  CpuCode code_ = bestCpuCode();
 };
 
 /// What of a request the prediction buffer's validity depends on.
@@ -163,7 +183,8 @@ void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int h
 
 /// Nanoseconds per trilinear sample of `vol` on one thread, sampled the way the minimum
 /// work of a hit samples: around each of `hits` random points, a 2-sample bracket of 3
-/// voxels, 5 bisection points inside it and an O(h^2) gradient (13 samples).
+/// voxels, 5 bisection points inside it and an O(h^2) gradient (13 samples); with the
+/// code a new CpuRenderer renders with (bestCpuCode).
 double sampleCostNs(const VolumeDesc& vol, int hits);
 
 /// Predictor::Reprojection on the CPU: `out` becomes `in` (the last frame's buffer, seen

@@ -1,0 +1,73 @@
+// The CPU backend's hot code (the tile loop around renderPixel, and the sample-cost
+// probe), compiled twice where the build allows: for the compiler's baseline, in
+// pbvr_cpu, and for x86-64-v3 (AVX2, BMI2, ...), in the library pbvr_cpu_v3, which
+// exports nothing but its table. CpuRenderer picks a table at run time (CpuCode).
+//
+// Both copies are built from the same sources, with -ffp-contract=off in the v3 copy (no
+// fused multiply-adds), so they round alike and give the same frames to the bit; the
+// test CpuCode.BothCodesGiveTheSameFramesToTheBit holds them to it.
+#pragma once
+
+#include "pbvr/Frame.h"
+#include "pbvr/Renderer.h"
+
+namespace pbvr
+{
+
+/// The work of a set of tiles, summed per thread and then per frame.
+struct Totals
+{
+  uint64_t pixels[int(TraversalKind::Count)] = {};
+  uint64_t hits = 0, samples = 0, cells = 0, bricksSkipped = 0;
+
+  /// One ray's work, shown in `area` pixels.
+  void add(const PixelResult& px, uint64_t area)
+  {
+    pixels[int(px.kind)] += area;
+    hits += px.hit ? area : 0;
+    samples += px.counters.samples;
+    cells += px.counters.cells;
+    bricksSkipped += px.counters.bricksSkipped;
+  }
+  /// Adds these sums into `into`: another tile's totals, or the frame's FrameStatistics
+  /// (which has the same fields).
+  template <class S>
+  void addTo(S& into) const
+  {
+    for (int k = 0; k < int(TraversalKind::Count); ++k)
+      into.pixels[k] += pixels[k];
+    into.hits += hits;
+    into.samples += samples;
+    into.cells += cells;
+    into.bricksSkipped += bricksSkipped;
+  }
+};
+
+/// One frame's tiles: the image is cut into tilesX columns of `tile` × `tile` pixels.
+struct TileJob
+{
+  const VolumeDesc* volume = nullptr;
+  BrickGrid grid;
+  const FrameParams* params = nullptr;
+  FrameBuffers out;
+  int tile = 16, tilesX = 1;
+};
+
+/// The entry points of one compiled copy.
+struct CpuKernels
+{
+  /// Renders tiles [begin, end) of the job, adding their work to `totals`.
+  void (*renderTiles)(const TileJob& job, int begin, int end, Totals& totals);
+  /// sampleCostNs, as this copy's code samples.
+  double (*sampleCostNs)(const VolumeDesc& desc, int hits);
+};
+
+} // namespace pbvr
+
+extern "C"
+{
+  extern const pbvr::CpuKernels pbvrCpuKernelsBaseline;
+#if defined(PBVR_HAVE_CPU_V3)
+  extern const pbvr::CpuKernels pbvrCpuKernelsV3;
+#endif
+}
