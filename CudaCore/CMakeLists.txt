@@ -48,6 +48,7 @@ if(PBVR_CPU_DISPATCH AND NOT PBVR_CPU_ARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "^
   target_compile_definitions(pbvr_cpu PRIVATE PBVR_HAVE_CPU_V3)
   install(TARGETS pbvr_cpu_v3 EXPORT PBVR)
 endif()
+set(PBVR_HAVE_CPU_V3 ${PBVR_HAVE_CPU_V3} PARENT_SCOPE)
 message(STATUS "pbvr: x86-64-v3 copy of the CPU code, chosen at run time: ${PBVR_HAVE_CPU_V3}")
 
 # The CUDA backend (pbvr::cuda, pbvr/CudaRenderer.h). Its header is plain C++, so the

@@ -774,6 +774,11 @@ void vtkPredictionBufferVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   in.stats->SetSampleDistance(fs.sampleDistance);
 }
 
+const char* vtkPredictionBufferVolumeMapper::GetCpuCode()
+{
+  return pbvr::toString(pbvr::bestCpuCode());
+}
+
 vtkImageData* vtkPredictionBufferVolumeMapper::GetPredictionImage(vtkRenderer* ren)
 {
   Internals& in = *this->Impl;

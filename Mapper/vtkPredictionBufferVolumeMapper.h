@@ -226,6 +226,11 @@ public:
   void SetBackendToCUDA() { this->SetBackend(CUDA); }
   ///@}
 
+  /// The instruction set the CPU backend's per-pixel code runs in on this machine:
+  /// "x86-64-v3" where the build has that copy and the processor can run it, else
+  /// "baseline". Both give the same images to the bit; the first is faster.
+  static const char* GetCpuCode();
+
   ///@{
   /// CUDA threads per block, x by y pixels (default 16 x 8; the paper's Table 1 sweeps
   /// 4 x 4 to 16 x 16). Each is clamped to 1..32; a block the device cannot run (the

@@ -529,6 +529,7 @@ def run(args):
         "iso": iso, "iso2": iso2, "iso_changes": changes, "interactive_rate": args.interactive_rate, "size": args.size, "frames": args.frames,
         "dtheta": args.dtheta, "axis": args.axis, "threads": args.threads, "voxel": voxel,
         "machine": f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cores",
+        "cpu_code": pbvr.vtkPredictionBufferVolumeMapper.GetCpuCode(),
         "commit": commit(), "command": " ".join(["./pbvr", "bench"] + sys.argv[1:]),
         "peak_rss_mb": peak_rss_mb(), "rss_start_mb": rss_start, "rss_end_mb": rss_mb(),
         "settings": settings,

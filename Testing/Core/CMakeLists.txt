@@ -34,7 +34,8 @@ target_compile_definitions(pbvrCudaTests PRIVATE PBVR_DATA_DIR="${PBVR_DATA_DIR}
 gtest_discover_tests(pbvrCudaTests TEST_PREFIX "cuda." DISCOVERY_TIMEOUT 60)
 
 # The x86-64-v3 copy of the CPU code loads safely where it cannot run (CheckCpuV3Library.cmake).
-if(TARGET pbvr_cpu_v3)
+# Not in a sanitizer build (./pbvr test --sanitize): ASan gives each library a constructor.
+if(TARGET pbvr_cpu_v3 AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   add_test(NAME core.CpuV3LibraryExportsItsTableAloneAndRunsNothingOnLoad
     COMMAND ${CMAKE_COMMAND} -DLIB=$<TARGET_FILE:pbvr_cpu_v3> -DNM=${CMAKE_NM} -DREADELF=${CMAKE_READELF}
       -P ${CMAKE_CURRENT_SOURCE_DIR}/CheckCpuV3Library.cmake)

@@ -18,6 +18,8 @@ function(pbvr_add_python_test name script)
 endfunction()
 
 pbvr_add_python_test(Import TestPythonImport.py)
+# Whether the build has the x86-64-v3 copy of the CPU code (CudaCore/CMakeLists.txt).
+set_property(TEST python.Import APPEND PROPERTY ENVIRONMENT "PBVR_BUILD_HAS_CPU_V3=$<BOOL:${PBVR_HAVE_CPU_V3}>")
 pbvr_add_python_test(RegressionImage TestPythonRegressionImage.py
   -D "${PBVR_DATA_DIR}"
   -B "${CMAKE_SOURCE_DIR}/Testing/Data/Baseline"

@@ -1,5 +1,6 @@
 """`import pbvr` next to ParaView's vtk: the class is a vtkVolumeMapper and every
 setting round-trips through the wrapping."""
+import os
 import sys
 import unittest
 
@@ -37,6 +38,21 @@ class TestPythonImport(unittest.TestCase):
              m.GetBackend(), m.GetNumberOfThreads(), m.GetMaximumPredictionAngle(), m.GetRetraverseLostHits(),
              m.GetSearchNeighbourDepths(), m.GetPredictor()),
             (True, 20, 0.3, 0.4, 8, 3, 2, Mapper.EXACT, Mapper.AUTO, 0, 30.0, True, True, Mapper.ADAPTIVE))
+
+    def test_cpu_code(self):
+        # The x86-64-v3 copy runs where the build has it and the processor has its
+        # instructions (those of Haswell and later; listed here as /proc/cpuinfo names them).
+        code = Mapper.GetCpuCode()
+        self.assertIn(code, ("baseline", "x86-64-v3"))
+        try:
+            flags = next(line for line in open("/proc/cpuinfo") if line.startswith("flags")).split()
+        except (OSError, StopIteration):
+            flags = []
+        v3 = {"avx", "avx2", "bmi1", "bmi2", "fma", "f16c", "movbe", "abm"}
+        if os.environ.get("PBVR_BUILD_HAS_CPU_V3") != "1":
+            self.assertEqual(code, "baseline")
+        elif v3 <= set(flags):
+            self.assertEqual(code, "x86-64-v3")
 
     def test_minimum_samples_per_hit(self):
         # A bracket's 2 ends, the bisections and the gradient's 6 (order 2) or 12 (order 4).
