@@ -45,8 +45,7 @@ if(PBVR_CPU_ARCH)
   message(STATUS "pbvr: CPU code for -march=${PBVR_CPU_ARCH}")
 endif()
 # Without PBVR_CPU_ARCH, x86-64 builds carry a second copy of the per-pixel code for
-# x86-64-v3 and use it where the processor has it (CudaCore/CMakeLists.txt): fewer
-# instructions, the same frames to the bit.
+# x86-64-v3 and use it where the processor has it (CudaCore/CMakeLists.txt).
 option(PBVR_CPU_DISPATCH "Add an x86-64-v3 copy of the CPU code, chosen at run time" ON)
 
 find_package(glm CONFIG REQUIRED)

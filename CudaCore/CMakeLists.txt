@@ -31,7 +31,8 @@ target_compile_options(pbvr_cpu PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -We
 # a library of its own whose version script exports only its table. The copies' inline
 # functions have the same names; in one library the linker would keep one of each, and
 # the baseline copy could end up calling AVX2 code. Here each library keeps its own.
-# -ffp-contract=off: no fused multiply-adds, so both copies give the same frames.
+# Fused multiply-adds are what pays (without them the copy ran 8 % fewer instructions
+# and took no less time): the copies' frames differ in the last bits, as CUDA's do.
 set(PBVR_HAVE_CPU_V3 OFF)
 if(PBVR_CPU_DISPATCH AND NOT PBVR_CPU_ARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND
     CMAKE_CXX_COMPILER_ID MATCHES "^(GNU|Clang)$" AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
@@ -39,7 +40,7 @@ if(PBVR_CPU_DISPATCH AND NOT PBVR_CPU_ARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "^
   add_library(pbvr_cpu_v3 SHARED src/CpuKernels.cpp)
   target_link_libraries(pbvr_cpu_v3 PRIVATE pbvr_core)
   target_compile_definitions(pbvr_cpu_v3 PRIVATE PBVR_CPU_KERNELS=pbvrCpuKernelsV3)
-  target_compile_options(pbvr_cpu_v3 PRIVATE -march=x86-64-v3 -ffp-contract=off -Wall -Wextra)
+  target_compile_options(pbvr_cpu_v3 PRIVATE -march=x86-64-v3 -Wall -Wextra)
   set(map "${CMAKE_CURRENT_SOURCE_DIR}/src/CpuKernelsV3.map")
   target_link_options(pbvr_cpu_v3 PRIVATE "LINKER:--version-script=${map}")
   set_target_properties(pbvr_cpu_v3 PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden

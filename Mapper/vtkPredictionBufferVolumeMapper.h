@@ -228,7 +228,8 @@ public:
 
   /// The instruction set the CPU backend's per-pixel code runs in on this machine:
   /// "x86-64-v3" where the build has that copy and the processor can run it, else
-  /// "baseline". Both give the same images to the bit; the first is faster.
+  /// "baseline". The first is faster; with fused multiply-adds its images differ from the
+  /// second's in the last bits.
   static const char* GetCpuCode();
 
   ///@{

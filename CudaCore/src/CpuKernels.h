@@ -3,9 +3,10 @@
 // pbvr_cpu, and for x86-64-v3 (AVX2, BMI2, ...), in the library pbvr_cpu_v3, which
 // exports nothing but its table. CpuRenderer picks a table at run time (CpuCode).
 //
-// Both copies are built from the same sources, with -ffp-contract=off in the v3 copy (no
-// fused multiply-adds), so they round alike and give the same frames to the bit; the
-// test CpuCode.BothCodesGiveTheSameFramesToTheBit holds them to it.
+// Both copies are built from the same sources. The v3 copy contracts a * b + c into fused
+// multiply-adds (one rounding instead of two), so its frames differ from the baseline's in
+// the last bits, as the CUDA backend's do; the CpuCode tests hold the two copies to the
+// limits of CPU against CUDA (BackendAgreement.h).
 #pragma once
 
 #include "pbvr/Frame.h"

@@ -1,6 +1,7 @@
 // CpuCode: the x86-64-v3 copy of the per-pixel code against the baseline copy. Built
-// from the same sources without fused multiply-adds, the two must give the same frames
-// to the bit, and the same work, on every kind of frame and scalar type.
+// from the same sources, they differ as the CPU and CUDA backends do (fused multiply-adds)
+// and must agree within the same limits, on every kind of frame and scalar type.
+#include "BackendAgreement.h"
 #include "TestFields.h"
 
 #include <gtest/gtest.h>
@@ -26,19 +27,16 @@ struct RippledTorus
   }
 };
 
-struct Recorded
-{
-  std::vector<uint8_t> rgba;
-  std::vector<float> depth, prediction;
-  FrameStatistics stats;
-};
-
-// One sequence of frames: full, predicted at 1 degree a frame, a 25 degree jump
-// (reprojection), opaque geometry, then an interactive isovalue change previewed at a
-// sample distance of 2 and the full frame after it.
+// One sequence of frames, rendered by both codes side by side: full, predicted at 1 degree
+// a frame, a 25 degree jump (reprojection), opaque geometry, then an interactive isovalue
+// change previewed at a sample distance of 2 and the full frame after it. Each frame of
+// the v3 code is held to the CPU-against-CUDA limits around the baseline's, and the
+// sequence must differ somewhere in the last bits: else the v3 copy did not run.
 template <class T>
-std::vector<Recorded> sequence(CpuCode code, double scale)
+void expectAgreement(double scale)
 {
+  if (!cpuCodeRuns(CpuCode::X86_64_V3))
+    GTEST_SKIP() << "no x86-64-v3 code in this build, or this processor cannot run it";
   const glm::ivec3 dims(48, 44, 40);
   const RippledTorus field;
   // Clamped into T's range: an integer type holds the field up to where it saturates.
@@ -46,26 +44,34 @@ std::vector<Recorded> sequence(CpuCode code, double scale)
   const std::vector<T> data =
     test::sampleGrid<T>(dims, [&](glm::dvec3 p) { return std::clamp(scale * field(p), lo, hi); });
   const VolumeDesc vol = test::describe(data, dims);
-  CpuRenderer cpu(2);
-  EXPECT_TRUE(cpu.setCode(code));
-  VolumeBricks bricks;
-  View view;
+  CpuRenderer base(2), v3(2);
+  ASSERT_TRUE(base.setCode(CpuCode::Baseline));
+  ASSERT_TRUE(v3.setCode(CpuCode::X86_64_V3));
+  VolumeBricks baseBricks, v3Bricks;
+  View baseView, v3View;
   std::vector<float> wall(80 * 72, 1.0f);
   for (int i = 0; i < 80 * 36; ++i)
     wall[i] = 0.97f;
-  std::vector<Recorded> out;
+  int frame = 0;
+  bool preview = false, reprojected = false, bitsDiffer = false;
   auto render = [&](double degrees, double iso, bool interactive, const float* opaque) {
+    SCOPED_TRACE("frame " + std::to_string(frame++));
     FrameRequest r = test::lookAtRequest(vol, test::orbitEye(field.centre, 80.0, degrees), field.centre, 80, 72,
       scale * iso);
     r.interactive = interactive;
     r.opaqueDepth = opaque;
     r.previewSampleDistance = 2;
-    Recorded f;
-    EXPECT_EQ(cpu.render(r, bricks, view, f.stats), Status::Ok);
-    f.rgba = view.rgba;
-    f.depth = view.depth;
-    f.prediction.assign(view.prediction.read(), view.prediction.read() + view.depth.size());
-    out.push_back(std::move(f));
+    FrameStatistics a, b;
+    ASSERT_EQ(base.render(r, baseBricks, baseView, a), Status::Ok);
+    ASSERT_EQ(v3.render(r, v3Bricks, v3View, b), Status::Ok);
+    EXPECT_GT(a.hits, 500u);
+    EXPECT_EQ(a.kind, b.kind);
+    preview |= a.kind == FrameKind::SparsePreview && a.sampleDistance == 2;
+    reprojected |= a.reprojected;
+    const test::Agreement agree = test::compareViews(baseView, v3View);
+    EXPECT_TRUE(test::within(agree, a.kind == FrameKind::Predicted ? test::kOrbitLimits : test::kFullFrameLimits))
+      << test::toString(agree);
+    bitsDiffer |= baseView.rgba != v3View.rgba || baseView.depth != v3View.depth;
   };
   for (int f = 0; f < 6; ++f)
     render(f, 3.0, true, nullptr);
@@ -74,56 +80,31 @@ std::vector<Recorded> sequence(CpuCode code, double scale)
   render(32.0, 3.0, true, nullptr);
   render(32.0, 4.0, true, nullptr);
   render(32.0, 4.0, false, nullptr);
-  return out;
-}
-
-template <class T>
-void expectSameFrames(double scale)
-{
-  if (!cpuCodeRuns(CpuCode::X86_64_V3))
-    GTEST_SKIP() << "no x86-64-v3 code in this build, or this processor cannot run it";
-  const auto a = sequence<T>(CpuCode::Baseline, scale), b = sequence<T>(CpuCode::X86_64_V3, scale);
-  ASSERT_EQ(a.size(), b.size());
-  bool preview = false;
-  for (size_t f = 0; f < a.size(); ++f)
-  {
-    SCOPED_TRACE("frame " + std::to_string(f));
-    EXPECT_GT(a[f].stats.hits, 500u);
-    preview |= a[f].stats.kind == FrameKind::SparsePreview && a[f].stats.sampleDistance == 2;
-    EXPECT_EQ(a[f].stats.kind, b[f].stats.kind);
-    EXPECT_EQ(a[f].rgba, b[f].rgba);
-    EXPECT_EQ(0, std::memcmp(a[f].depth.data(), b[f].depth.data(), a[f].depth.size() * sizeof(float)));
-    EXPECT_EQ(0, std::memcmp(a[f].prediction.data(), b[f].prediction.data(), a[f].prediction.size() * sizeof(float)));
-    EXPECT_EQ(a[f].stats.samples, b[f].stats.samples);
-    EXPECT_EQ(a[f].stats.cells, b[f].stats.cells);
-    EXPECT_EQ(a[f].stats.bricksSkipped, b[f].stats.bricksSkipped);
-    for (int k = 0; k < int(TraversalKind::Count); ++k)
-      EXPECT_EQ(a[f].stats.pixels[k], b[f].stats.pixels[k]) << "traversal kind " << k;
-  }
   EXPECT_TRUE(preview) << "the sequence has no preview at a sample distance of 2";
-  EXPECT_TRUE(a[6].stats.reprojected) << "the 25 degree jump was not reprojected";
+  EXPECT_TRUE(reprojected) << "the 25 degree jump was not reprojected";
+  EXPECT_TRUE(bitsDiffer) << "the x86-64-v3 code gave the baseline's frames to the bit: its copy did not run";
 }
 
 } // namespace
 
-TEST(CpuCode, BothCodesGiveTheSameFramesToTheBitUInt8)
+TEST(CpuCode, BothCodesAgreeAsTheBackendsDoUInt8)
 {
-  expectSameFrames<uint8_t>(20.0);
+  expectAgreement<uint8_t>(20.0);
 }
 
-TEST(CpuCode, BothCodesGiveTheSameFramesToTheBitInt16)
+TEST(CpuCode, BothCodesAgreeAsTheBackendsDoInt16)
 {
-  expectSameFrames<int16_t>(500.0);
+  expectAgreement<int16_t>(500.0);
 }
 
-TEST(CpuCode, BothCodesGiveTheSameFramesToTheBitFloat)
+TEST(CpuCode, BothCodesAgreeAsTheBackendsDoFloat)
 {
-  expectSameFrames<float>(1.0);
+  expectAgreement<float>(1.0);
 }
 
-TEST(CpuCode, BothCodesGiveTheSameFramesToTheBitDouble)
+TEST(CpuCode, BothCodesAgreeAsTheBackendsDoDouble)
 {
-  expectSameFrames<double>(1.0);
+  expectAgreement<double>(1.0);
 }
 
 TEST(CpuCode, ARendererStartsWithTheBestCodeAndRefusesOneThatCannotRun)

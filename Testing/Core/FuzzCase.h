@@ -305,7 +305,12 @@ inline std::string runCase(const uint8_t* data, size_t size, Coverage* coverage 
         const size_t i = size_t(y) * r.width + x;
         if (!fr.hit(i))
           continue;
-        const Interval span = makePixelRay(p, vol.dims, x - x % k, y - y % k).span;
+        // The frame's rays may come from the x86-64-v3 copy of the code (CpuCode), whose
+        // fused multiply-adds round otherwise than this file's code: a ray that grazes the
+        // box can enter it there and miss it here. The box is widened by that rounding.
+        const PixelRay pr = viewRay(p, x - x % k, y - y % k);
+        const float e = 1e-4f * (1.0f + float(std::max({ vol.dims.x, vol.dims.y, vol.dims.z })));
+        const Interval span = intersectBox(pr.ray, glm::vec3(-e), glm::vec3(vol.dims - 1) + e, pr.span.t0, pr.span.t1);
         const float tol = 1e-4f * (1.0f + std::fabs(span.t0) + std::fabs(span.t1));
         if (span.empty() || fr.t[i] < span.t0 - tol || fr.t[i] > span.t1 + tol)
         {

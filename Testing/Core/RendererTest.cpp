@@ -246,6 +246,9 @@ TEST(Renderer, QuietTilesKeepTheSameMissesAsTheStar)
 {
   const SphereScene s;
   CpuRenderer cpu(1);
+  // renderPixel below is this file's code, the baseline's (CpuCode): to the bit, only
+  // against the same code.
+  ASSERT_TRUE(cpu.setCode(CpuCode::Baseline));
   VolumeBricks bricks;
   View view;
   FrameStatistics st;

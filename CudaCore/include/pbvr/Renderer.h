@@ -82,9 +82,9 @@ public:
 /// The CPU backend: oneTBB over image tiles, the same renderPixel as the CUDA kernel.
 /// Output is bitwise identical for any thread count (pixels are independent and the
 /// statistics are integer sums).
-/// The instruction set the CPU backend's per-pixel code was compiled for. Each gives the
-/// same frames to the bit (its copy is built without fused multiply-adds); x86-64-v3
-/// (AVX2, BMI2, ...) takes fewer instructions (performance.md, the fourteenth pass). Its
+/// The instruction set the CPU backend's per-pixel code was compiled for. x86-64-v3 (AVX2,
+/// FMA, BMI2, ...) is faster (performance.md, the fourteenth pass); with fused
+/// multiply-adds its frames differ from the baseline's in the last bits, as CUDA's do. Its
 /// copy exists in x86-64 builds with PBVR_CPU_DISPATCH on.
 enum class CpuCode : uint8_t
 {
