@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <new>
 
@@ -71,7 +72,12 @@ bool cpuCodeRuns(CpuCode code)
 
 CpuCode bestCpuCode()
 {
-  static const CpuCode best = cpuCodeRuns(CpuCode::X86_64_V3) ? CpuCode::X86_64_V3 : CpuCode::Baseline;
+  // PBVR_CPU_CODE=baseline: the images of a machine without AVX2, to the bit, anywhere.
+  static const CpuCode best = [] {
+    const char* want = std::getenv("PBVR_CPU_CODE");
+    const bool baseline = want && std::strcmp(want, "baseline") == 0;
+    return !baseline && cpuCodeRuns(CpuCode::X86_64_V3) ? CpuCode::X86_64_V3 : CpuCode::Baseline;
+  }();
   return best;
 }
 

@@ -1,6 +1,7 @@
 """`import pbvr` next to ParaView's vtk: the class is a vtkVolumeMapper and every
 setting round-trips through the wrapping."""
 import os
+import subprocess
 import sys
 import unittest
 
@@ -53,6 +54,12 @@ class TestPythonImport(unittest.TestCase):
             self.assertEqual(code, "baseline")
         elif v3 <= set(flags):
             self.assertEqual(code, "x86-64-v3")
+        # PBVR_CPU_CODE=baseline asks for the baseline copy (in a process of its own: the
+        # choice is made once).
+        ask = "import pbvr; print(pbvr.vtkPredictionBufferVolumeMapper.GetCpuCode())"
+        out = subprocess.run([sys.executable, "-c", ask], env=dict(os.environ, PBVR_CPU_CODE="baseline"),
+                             capture_output=True, text=True, check=True).stdout.split()
+        self.assertEqual(out[-1:], ["baseline"])
 
     def test_minimum_samples_per_hit(self):
         # A bracket's 2 ends, the bisections and the gradient's 6 (order 2) or 12 (order 4).

@@ -94,7 +94,8 @@ enum class CpuCode : uint8_t
 const char* toString(CpuCode code);
 /// Whether this build has the code and this processor can run it.
 bool cpuCodeRuns(CpuCode code);
-/// The fastest code that runs here: what a CpuRenderer starts with.
+/// The fastest code that runs here, or Baseline where the environment variable
+/// PBVR_CPU_CODE is "baseline": what a CpuRenderer starts with.
 CpuCode bestCpuCode();
 
 class CpuRenderer : public Renderer
