@@ -34,10 +34,10 @@ message(STATUS "pbvr: CUDA parts ${PBVR_HAVE_CUDA} (PBVR_CUDA=${PBVR_CUDA})")
 
 # The instruction set the CPU code is compiled for (GCC's -march): empty (the default) is
 # the compiler's baseline, which runs on every x86-64; x86-64-v3 (AVX2, FMA) or native
-# make a build for the machines that have them only. x86-64-v3 took 7-8 % less time per
-# frame, predicted or full (performance.md, the twelfth pass), and its frames differ from
-# the baseline's in the last bits (fused multiply-adds). Everything is then compiled
-# alike, and the run-time copy below is not built.
+# make a build for the machines that have them only; its frames differ from the
+# baseline's in the last bits (fused multiply-adds). Everything is then compiled alike,
+# and the run-time copy below, which gives x86-64-v3's speed to a baseline build, is not
+# built.
 set(PBVR_CPU_ARCH "" CACHE STRING "GCC -march for all CPU code (empty: the compiler's baseline)")
 if(PBVR_CPU_ARCH)
   add_compile_options("$<$<COMPILE_LANGUAGE:C,CXX>:-march=${PBVR_CPU_ARCH}>"

@@ -79,9 +79,6 @@ public:
   virtual Status render(const FrameRequest& request, VolumeBricks& bricks, View& view, FrameStatistics& stats) = 0;
 };
 
-/// The CPU backend: oneTBB over image tiles, the same renderPixel as the CUDA kernel.
-/// Output is bitwise identical for any thread count (pixels are independent and the
-/// statistics are integer sums).
 /// The instruction set the CPU backend's per-pixel code was compiled for. x86-64-v3 (AVX2,
 /// FMA, BMI2, ...) is faster (performance.md, the fourteenth pass); with fused
 /// multiply-adds its frames differ from the baseline's in the last bits, as CUDA's do. Its
@@ -98,6 +95,9 @@ bool cpuCodeRuns(CpuCode code);
 /// PBVR_CPU_CODE is "baseline": what a CpuRenderer starts with.
 CpuCode bestCpuCode();
 
+/// The CPU backend: oneTBB over image tiles, the same renderPixel as the CUDA kernel.
+/// Output is bitwise identical for any thread count, with one CpuCode (pixels are
+/// independent and the statistics are integer sums).
 class CpuRenderer : public Renderer
 {
 public:
