@@ -1,13 +1,17 @@
-// The CPU backend's hot code; see CpuKernels.h. This file is compiled once per copy:
-// PBVR_CPU_KERNELS names the copy's table.
+// The CPU backend's hot code; see CpuKernels.h. This file is compiled once per copy;
+// PBVR_CPU_V3_COPY marks the x86-64-v3 one.
 #include "CpuKernels.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cstring>
 
-#ifndef PBVR_CPU_KERNELS
+#if defined(PBVR_CPU_V3_COPY)
+#define PBVR_CPU_KERNELS pbvrCpuKernelsV3
+#define PBVR_CPU_KERNELS_CODE pbvr::CpuCode::X86_64_V3
+#else
 #define PBVR_CPU_KERNELS pbvrCpuKernelsBaseline
+#define PBVR_CPU_KERNELS_CODE pbvr::CpuCode::Baseline
 #endif
 
 namespace pbvr
@@ -127,5 +131,5 @@ double sampleCost(const VolumeDesc& desc, int hits)
 
 // Seen from outside its library (the v3 copy is built with hidden visibility and a
 // version script that exports this table alone).
-extern "C" __attribute__((visibility("default"))) const pbvr::CpuKernels PBVR_CPU_KERNELS = { pbvr::renderTiles,
-  pbvr::sampleCost };
+extern "C" __attribute__((visibility("default"))) const pbvr::CpuKernels PBVR_CPU_KERNELS = { PBVR_CPU_KERNELS_CODE,
+  pbvr::renderTiles, pbvr::sampleCost };

@@ -57,6 +57,7 @@ struct TileJob
 /// The entry points of one compiled copy.
 struct CpuKernels
 {
+  CpuCode code; ///< what this copy was compiled for
   /// Renders tiles [begin, end) of the job, adding their work to `totals`.
   void (*renderTiles)(const TileJob& job, int begin, int end, Totals& totals);
   /// sampleCostNs, as this copy's code samples.

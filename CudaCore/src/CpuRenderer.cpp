@@ -412,6 +412,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
 
   const TileJob job{ &r.volume, bricks.grid(), &params, out, tile, tilesX };
   const CpuKernels& kernels = kernelsOf(code_);
+  stats.cpuCode = kernels.code;
   auto body = [&](const tbb::blocked_range<int>& range) {
     Totals local;
     kernels.renderTiles(job, range.begin(), range.end(), local);

@@ -30,8 +30,9 @@ struct RippledTorus
 // One sequence of frames, rendered by both codes side by side: full, predicted at 1 degree
 // a frame, a 25 degree jump (reprojection), opaque geometry, then an interactive isovalue
 // change previewed at a sample distance of 2 and the full frame after it. Each frame of
-// the v3 code is held to the CPU-against-CUDA limits around the baseline's, and the
-// sequence must differ somewhere in the last bits: else the v3 copy did not run.
+// the v3 code is held to the CPU-against-CUDA limits around the baseline's. (Where the
+// build does not optimise, as the sanitizer build's -O1, GCC forms no fused multiply-add
+// and the two agree to the bit.)
 template <class T>
 void expectAgreement(double scale)
 {
@@ -53,7 +54,7 @@ void expectAgreement(double scale)
   for (int i = 0; i < 80 * 36; ++i)
     wall[i] = 0.97f;
   int frame = 0;
-  bool preview = false, reprojected = false, bitsDiffer = false;
+  bool preview = false, reprojected = false;
   auto render = [&](double degrees, double iso, bool interactive, const float* opaque) {
     SCOPED_TRACE("frame " + std::to_string(frame++));
     FrameRequest r = test::lookAtRequest(vol, test::orbitEye(field.centre, 80.0, degrees), field.centre, 80, 72,
@@ -66,12 +67,13 @@ void expectAgreement(double scale)
     ASSERT_EQ(v3.render(r, v3Bricks, v3View, b), Status::Ok);
     EXPECT_GT(a.hits, 500u);
     EXPECT_EQ(a.kind, b.kind);
+    EXPECT_EQ(a.cpuCode, CpuCode::Baseline);
+    EXPECT_EQ(b.cpuCode, CpuCode::X86_64_V3);
     preview |= a.kind == FrameKind::SparsePreview && a.sampleDistance == 2;
     reprojected |= a.reprojected;
     const test::Agreement agree = test::compareViews(baseView, v3View);
     EXPECT_TRUE(test::within(agree, a.kind == FrameKind::Predicted ? test::kOrbitLimits : test::kFullFrameLimits))
       << test::toString(agree);
-    bitsDiffer |= baseView.rgba != v3View.rgba || baseView.depth != v3View.depth;
   };
   for (int f = 0; f < 6; ++f)
     render(f, 3.0, true, nullptr);
@@ -82,7 +84,6 @@ void expectAgreement(double scale)
   render(32.0, 4.0, false, nullptr);
   EXPECT_TRUE(preview) << "the sequence has no preview at a sample distance of 2";
   EXPECT_TRUE(reprojected) << "the 25 degree jump was not reprojected";
-  EXPECT_TRUE(bitsDiffer) << "the x86-64-v3 code gave the baseline's frames to the bit: its copy did not run";
 }
 
 } // namespace

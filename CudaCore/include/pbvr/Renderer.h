@@ -39,6 +39,22 @@ struct FrameRequest
   const float* opaqueDepth = nullptr;   ///< width x height window depths, or null
 };
 
+/// The instruction set the CPU backend's per-pixel code was compiled for. x86-64-v3 (AVX2,
+/// FMA, BMI2, ...) is faster (performance.md, the fourteenth pass); with fused
+/// multiply-adds its frames differ from the baseline's in the last bits, as CUDA's do. Its
+/// copy exists in x86-64 builds with PBVR_CPU_DISPATCH on.
+enum class CpuCode : uint8_t
+{
+  Baseline, ///< the compiler's baseline (or PBVR_CPU_ARCH): runs everywhere the build does
+  X86_64_V3
+};
+const char* toString(CpuCode code);
+/// Whether this build has the code and this processor can run it.
+bool cpuCodeRuns(CpuCode code);
+/// The fastest code that runs here, or Baseline where the environment variable
+/// PBVR_CPU_CODE is "baseline": what a CpuRenderer starts with.
+CpuCode bestCpuCode();
+
 struct FrameStatistics
 {
   uint64_t pixels[int(TraversalKind::Count)] = {}; ///< pixels per traversal kind
@@ -56,6 +72,7 @@ struct FrameStatistics
   int sampleDistance = 1;     ///< the side of the pixel squares one ray filled (FrameParams::pixelStride)
   bool reprojected = false;   ///< the prediction was reprojected into this frame's view
   size_t bufferBytes = 0;     ///< prediction buffer (and reprojection) + output images + bricks
+  CpuCode cpuCode = CpuCode::Baseline; ///< the CPU backend: the copy of its code that rendered the frame
 };
 
 /// Per-view state and outputs.
@@ -78,22 +95,6 @@ public:
   /// cleared to "missed" (a blank but valid frame) and the prediction is invalidated.
   virtual Status render(const FrameRequest& request, VolumeBricks& bricks, View& view, FrameStatistics& stats) = 0;
 };
-
-/// The instruction set the CPU backend's per-pixel code was compiled for. x86-64-v3 (AVX2,
-/// FMA, BMI2, ...) is faster (performance.md, the fourteenth pass); with fused
-/// multiply-adds its frames differ from the baseline's in the last bits, as CUDA's do. Its
-/// copy exists in x86-64 builds with PBVR_CPU_DISPATCH on.
-enum class CpuCode : uint8_t
-{
-  Baseline, ///< the compiler's baseline (or PBVR_CPU_ARCH): runs everywhere the build does
-  X86_64_V3
-};
-const char* toString(CpuCode code);
-/// Whether this build has the code and this processor can run it.
-bool cpuCodeRuns(CpuCode code);
-/// The fastest code that runs here, or Baseline where the environment variable
-/// PBVR_CPU_CODE is "baseline": what a CpuRenderer starts with.
-CpuCode bestCpuCode();
 
 /// The CPU backend: oneTBB over image tiles, the same renderPixel as the CUDA kernel.
 /// Output is bitwise identical for any thread count, with one CpuCode (pixels are
