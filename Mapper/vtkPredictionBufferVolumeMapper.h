@@ -229,8 +229,8 @@ public:
   /// The instruction set the CPU backend's per-pixel code runs in on this machine:
   /// "x86-64-v3" where the build has that copy and the processor can run it, else
   /// "baseline". The first is faster; with fused multiply-adds its images differ from the
-  /// second's in the last bits. The environment variable PBVR_CPU_CODE=baseline, set
-  /// before the first frame, asks for the second.
+  /// second's in the last bits. The environment variable PBVR_CPU_CODE=baseline asks for
+  /// the second; it is read once, when the first mapper is made or this is first called.
   static const char* GetCpuCode();
 
   ///@{
