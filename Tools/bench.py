@@ -590,23 +590,34 @@ def targets(r):
     spikes and memory. A target whose modes were not run is left out."""
     md, out = r["modes"], []
 
-    def add(name, value, limit, below=True):
-        out.append({"target": name, "value": value, "limit": limit,
-                    "met": bool(value <= limit) if below else bool(value >= limit)})
+    def add(name, value, limit, below=True, budget_ms=None):
+        t = {"target": name, "value": value, "limit": limit,
+             "met": bool(value <= limit) if below else bool(value >= limit)}
+        # How far a frame-time target is, in the unit of the stretch figure: the limit_ratio
+        # at which predict's mean frame would meet it, its time outside the mapper (wall -
+        # mean) staying what it was. Below 1 it cannot be met at this run's sample cost
+        # by any frame that samples each hit the minimum number of times.
+        if budget_ms is not None and p.get("limit_ratio"):
+            t["limit_ratio_needed"] = budget_ms / (p["mean_ms"] / p["limit_ratio"])
+        out.append(t)
 
     p = md.get("predict")
     if not p:
         return out
+    outside = p["wall_mean_ms"] - p["mean_ms"]
     if "flying-edges" in md:
-        add("predict / flying-edges frame time (wall)", p["wall_mean_ms"] / md["flying-edges"]["wall_mean_ms"], 1 / 3)
+        fe = md["flying-edges"]["wall_mean_ms"]
+        add("predict / flying-edges frame time (wall)", p["wall_mean_ms"] / fe, 1 / 3, budget_ms=fe / 3 - outside)
         add("predict / flying-edges isovalue change (wall)",
             p["iso_change_wall_ms"] / md["flying-edges"]["iso_change_wall_ms"], 1 / 3)
         # The same with the full frame that follows (what a still view costs).
         add("  the full frame after it (wall)",
             p["iso_settled_wall_ms"] / md["flying-edges"]["iso_change_wall_ms"], 1 / 3)
     if "vtk-gpu-iso" in md:
-        add("predict / vtk-gpu-iso frame time (wall)", p["wall_mean_ms"] / md["vtk-gpu-iso"]["wall_mean_ms"], 1 / 20)
-    add("full / predict frame time", md["full"]["mean_ms"] / p["mean_ms"], 3.0, below=False)
+        gpu = md["vtk-gpu-iso"]["wall_mean_ms"]
+        add("predict / vtk-gpu-iso frame time (wall)", p["wall_mean_ms"] / gpu, 1 / 20, budget_ms=gpu / 20 - outside)
+    add("full / predict frame time", md["full"]["mean_ms"] / p["mean_ms"], 3.0, below=False,
+        budget_ms=md["full"]["mean_ms"] / 3)
     add("predict mismatch vs full (%)", p["mismatch_pct"], 0.5)
     add("predict depth p99 vs full (voxels)", p["depth_p99_vox"], 0.5)
     add("predict p95 / mean frame time", p["p95_ms"] / p["mean_ms"], 1.5)
@@ -666,7 +677,8 @@ def print_table(r):
     if r.get("targets"):
         print("\ntargets (issue 8):")
         for t in r["targets"]:
-            print(f"  {'met   ' if t['met'] else 'MISSED'} {t['target']:<48} {t['value']:9.3f}  (limit {t['limit']:.3f})")
+            need = (f"; met at limit_ratio {t['limit_ratio_needed']:.2f}" if "limit_ratio_needed" in t else "")
+            print(f"  {'met   ' if t['met'] else 'MISSED'} {t['target']:<48} {t['value']:9.3f}  (limit {t['limit']:.3f}{need})")
 
 
 def plot_frame_times(ax, r, title):

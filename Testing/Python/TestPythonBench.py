@@ -88,6 +88,21 @@ check(r["sample_ns"] > 0 and all(m["limit_ratio"] > 0 for m in modes.values() if
 names = [t["target"] for t in r["targets"]]
 check(len(names) == 10 and all(isinstance(t["met"], bool) for t in r["targets"]),
       f"the 9 targets of the issue, and the isovalue change's full frame, are evaluated: {names}")
+# A frame-time target's limit_ratio_needed: at that limit_ratio (its time outside the
+# mapper unchanged) predict's figure for the target would be the limit itself, and the
+# target is met exactly when predict's limit_ratio is at most it.
+floor_ms, outside_ms = pred["mean_ms"] / pred["limit_ratio"], pred["wall_mean_ms"] - pred["mean_ms"]
+fe_wall = modes["flying-edges"]["wall_mean_ms"]
+figure_at = {
+    "predict / flying-edges frame time (wall)": lambda k: (k * floor_ms + outside_ms) / fe_wall,
+    "predict / vtk-gpu-iso frame time (wall)": lambda k: (k * floor_ms + outside_ms) / modes["vtk-gpu-iso"]["wall_mean_ms"],
+    "full / predict frame time": lambda k: modes["full"]["mean_ms"] / (k * floor_ms)}
+needs = {t["target"]: t for t in r["targets"] if "limit_ratio_needed" in t}
+check(set(needs) == set(figure_at)
+      and all(abs(figure_at[n](t["limit_ratio_needed"]) / t["limit"] - 1) < 1e-9 for n, t in needs.items())
+      and all(t["met"] == (pred["limit_ratio"] <= t["limit_ratio_needed"] * (1 + 1e-12)) for t in needs.values()),
+      "predict / flying edges, / the GPU mapper and full / predict each say the limit_ratio that would meet them: "
+      + ", ".join(f"{t['limit_ratio_needed']:.2f} ({'met' if t['met'] else 'missed'})" for t in needs.values()))
 spikes = next(t for t in r["targets"] if t["target"].startswith("predict p95"))
 check(abs(spikes["value"] - pred["p95_ms"] / pred["mean_ms"]) < 1e-12, "the spike target is p95 / mean of predict")
 fe = modes["flying-edges"]
