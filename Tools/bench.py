@@ -587,7 +587,8 @@ def run(args):
 def targets(r):
     """The issue's targets, each with the figure of this run: predict against the peers
     and full, its accuracy against full, the latency of an isovalue change, frame-time
-    spikes and memory. A target whose modes were not run is left out."""
+    spikes and memory. A target whose modes were not run is left out. The frame-time
+    targets also say the limit_ratio at which predict would meet them."""
     md, out = r["modes"], []
 
     def add(name, value, limit, below=True, budget_ms=None):
