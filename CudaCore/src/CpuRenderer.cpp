@@ -238,6 +238,103 @@ void quietTilesOf(const float* t, int w, int h, int radius, uint8_t* hit, uint8_
   }
 }
 
+bool brickFrontsOf(const FrameParams& p, const BrickGrid& grid, std::vector<FrontRect>& rects, float* front)
+{
+  const int w = p.width, h = p.height;
+  const Camera& cam = p.camera;
+  const glm::vec3 eye = cam.eye, viewDir = viewDirection(p);
+  // A perspective pixel's ray starts at the eye; the fronts need it to be the line that
+  // projects to the pixel's centre, which holds where that line passes the eye.
+  if (!cam.parallel)
+    for (const glm::ivec2 q : { glm::ivec2(w / 2, h / 2), glm::ivec2(0, 0), glm::ivec2(w - 1, h - 1) })
+    {
+      const glm::vec2 n = pixelCentreNdc(p, q.x, q.y);
+      const glm::vec3 pn = unproject(cam.clipToIndex, n.x, n.y, -1.0f);
+      const glm::vec3 pf = unproject(cam.clipToIndex, n.x, n.y, 1.0f);
+      const glm::vec3 d = glm::normalize(pf - pn), e = eye - pn;
+      if (!(glm::length(e - glm::dot(e, d) * d) <= 1e-4f * (1.0f + glm::length(e))))
+        return false;
+    }
+  const float iso = float(p.isovalue);
+  const glm::vec3 cells(grid.cells);
+  auto mayHold = [&](glm::ivec3 b) {
+    const BrickStatistics& st = grid.bricks[grid.indexOf(b)];
+    return containsIso(st.min, st.max, iso);
+  };
+  rects.clear();
+  for (int z = 0; z < grid.count.z; ++z)
+    for (int y = 0; y < grid.count.y; ++y)
+      for (int x = 0; x < grid.count.x; ++x)
+      {
+        const glm::ivec3 b(x, y, z);
+        if (!mayHold(b))
+          continue;
+        const glm::vec3 lo = glm::vec3(b * grid.size), hi = glm::min(lo + float(grid.size), cells);
+        const glm::vec3 margin = 1e-3f + 1e-5f * glm::abs(eye);
+        const bool holdsEye = !cam.parallel && glm::all(glm::greaterThanEqual(eye, lo - margin)) &&
+          glm::all(glm::lessThanEqual(eye, hi + margin));
+        // A ray from the eye enters the brick through a face turned to the eye (for
+        // parallel rays, to their direction). Where every such face's neighbour may hold
+        // the isovalue the ray was in that neighbour first, at a t no greater.
+        bool open = holdsEye;
+        for (int a = 0; a < 3 && !open; ++a)
+          for (int side = 0; side < 2 && !open; ++side)
+          {
+            const bool turned = cam.parallel ? (side == 0 ? viewDir[a] >= 0.0f : viewDir[a] <= 0.0f)
+                                             : (side == 0 ? eye[a] <= lo[a] + margin[a] : eye[a] >= hi[a] - margin[a]);
+            glm::ivec3 nb = b;
+            nb[a] += side == 0 ? -1 : 1;
+            open = turned && (nb[a] < 0 || nb[a] >= grid.count[a] || !mayHold(nb));
+          }
+        if (!open)
+          continue;
+        // The corners' clip coordinates: the one at lo and the edges' images added.
+        const glm::vec4 c0 = cam.indexToClip * glm::vec4(lo, 1.0f);
+        const glm::vec4 ex = cam.indexToClip[0] * (hi.x - lo.x), ey = cam.indexToClip[1] * (hi.y - lo.y),
+                        ez = cam.indexToClip[2] * (hi.z - lo.z);
+        glm::vec2 a(kFar), c(-kFar);
+        bool behind = holdsEye;
+        for (int k = 0; k < 8 && !behind; ++k)
+        {
+          const glm::vec4 q = c0 + (k & 1 ? ex : glm::vec4(0.0f)) + (k & 2 ? ey : glm::vec4(0.0f)) +
+            (k & 4 ? ez : glm::vec4(0.0f));
+          // Behind the eye, or so near its plane that the projection is unreliable.
+          if (!(q.w > 1e-3f * (std::fabs(q.x) + std::fabs(q.y) + std::fabs(q.z))))
+            behind = true;
+          const glm::vec2 px = clipToPixel(q, w, h);
+          a = glm::min(a, px);
+          c = glm::max(c, px);
+        }
+        // The least t: the eye's distance from the box, or along parallel rays the least
+        // depth of a corner; less a margin for the rays' rounding.
+        float t = glm::length(glm::max(glm::max(lo - eye, eye - hi), glm::vec3(0.0f)));
+        if (cam.parallel)
+          t = glm::dot(lo - eye, viewDir) + glm::dot(glm::min((hi - lo) * viewDir, glm::vec3(0.0f)), glm::vec3(1.0f));
+        FrontRect r{ 0, 0, w - 1, h - 1, std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f) };
+        if (!behind)
+        {
+          if (c.x < -1.0f || c.y < -1.0f || a.x > float(w) + 1.0f || a.y > float(h) + 1.0f)
+            continue; // off screen
+          r.x0 = int(std::max(std::floor(a.x) - 1.0f, 0.0f));
+          r.y0 = int(std::max(std::floor(a.y) - 1.0f, 0.0f));
+          r.x1 = int(std::min(std::floor(c.x) + 1.0f, float(w - 1)));
+          r.y1 = int(std::min(std::floor(c.y) + 1.0f, float(h - 1)));
+        }
+        rects.push_back(r);
+      }
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& rows) {
+    std::fill(front + size_t(rows.begin()) * size_t(w), front + size_t(rows.end()) * size_t(w), kFar);
+    for (const FrontRect& r : rects)
+      for (int y = std::max(r.y0, rows.begin()); y <= std::min(r.y1, rows.end() - 1); ++y)
+      {
+        float* row = front + size_t(y) * size_t(w);
+        for (int x = r.x0; x <= r.x1; ++x)
+          row[x] = std::min(row[x], r.t);
+      }
+  });
+  return true;
+}
+
 Status validate(const FrameRequest& r)
 {
   const VolumeDesc& v = r.volume;
@@ -338,7 +435,8 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   stats.motionRadius = params.motionRadius;
   stats.reprojected = params.reproject;
   stats.bufferBytes = view.prediction.bytes() + view.rgba.size() + view.depth.size() * sizeof(float) +
-    view.traversal.size() + view.reprojected.size() * sizeof(float) + view.quietTiles.size() + bricks.bytes();
+    view.traversal.size() + view.reprojected.size() * sizeof(float) + view.quietTiles.size() + view.brickFront.size() * sizeof(float) +
+    view.frontRects.capacity() * sizeof(FrontRect) + bricks.bytes();
   return Status::Ok;
 }
 
@@ -393,6 +491,24 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
       quietTilesOf(out.predictionIn, r.width, r.height, params.motionRadius, view.quietTiles.data(),
         view.quietTiles.data() + tiles);
       params.quietTiles = view.quietTiles.data() + tiles;
+    }
+    catch (const std::bad_alloc&)
+    {
+    }
+  }
+  if (brickFronts)
+  {
+    // Where the buffer cannot be had, the rays start at the box: the same frame.
+    try
+    {
+      view.brickFront.resize(size_t(r.width) * size_t(r.height));
+      bool made = false;
+      auto pass = [&] { made = brickFrontsOf(params, bricks.grid(), view.frontRects, view.brickFront.data()); };
+      if (threads_ > 0)
+        tbb::task_arena(threads_).execute(pass);
+      else
+        pass();
+      params.brickFront = made ? view.brickFront.data() : nullptr;
     }
     catch (const std::bad_alloc&)
     {

@@ -247,8 +247,9 @@ TEST(Renderer, QuietTilesKeepTheSameMissesAsTheStar)
   const SphereScene s;
   CpuRenderer cpu(1);
   // renderPixel below is this file's code, the baseline's (CpuCode): to the bit, only
-  // against the same code.
+  // against the same code, and with the rays starting where prepareFrame's do.
   ASSERT_TRUE(cpu.setCode(CpuCode::Baseline));
+  cpu.brickFronts = false;
   VolumeBricks bricks;
   View view;
   FrameStatistics st;
@@ -290,6 +291,127 @@ TEST(Renderer, QuietTilesKeepTheSameMissesAsTheStar)
     (unsigned long long)keptQuiet);
   EXPECT_GT(kept, 1000u);
   EXPECT_GT(keptQuiet, kept / 2);
+}
+
+// brickFrontsOf, where the rays start: no ray meets a brick that may hold the isovalue
+// before its pixel's front. The first such brick of each pixel's ray, found by walking the
+// brick grid from the box, is entered at a t no less than the front. Cameras outside the
+// volume (perspective and parallel, along an axis too), inside it in empty space, and
+// inside a brick that may hold the isovalue.
+TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
+{
+  const SphereScene s;
+  const glm::dvec3 c = s.centre;
+  struct Case
+  {
+    const char* name;
+    glm::dvec3 eye, target;
+    bool parallel, outside;
+  };
+  const glm::dvec3 off(0.5, -0.5, 0.0);
+  const Case cases[] = {
+    { "perspective", test::orbitEye(c, 150.0, 30.0), c + off, false, true },
+    { "parallel", test::orbitEye(c, 150.0, 75.0), c + off, true, true },
+    { "along z", c + glm::dvec3(0.0, 0.0, 120.0), c + off, false, true },
+    // Looking across the sphere, so that the far plane lies beyond it.
+    { "inside, in empty space", c + glm::dvec3(3.0, 2.0, 1.0), c + glm::dvec3(-30.0, 1.0, 2.0), false, false },
+    { "inside, in a brick on the surface", c + glm::dvec3(20.0, 0.5, 0.5), c + glm::dvec3(-20.0, 3.0, 1.0), false,
+      false },
+  };
+  for (const Case& k : cases)
+  {
+    const FrameRequest r = test::lookAtRequest(s.vol, k.eye, k.target, 96, 96, s.radius, k.parallel);
+    VolumeBricks bricks;
+    View view;
+    FrameParams p;
+    FrameStatistics st;
+    ASSERT_EQ(prepareFrame(r, bricks, view, p, st), Status::Ok);
+    const BrickGrid grid = bricks.grid();
+    std::vector<FrontRect> rects;
+    std::vector<float> front(size_t(r.width) * r.height, -1.0f);
+    ASSERT_TRUE(brickFrontsOf(p, grid, rects, front.data())) << k.name;
+    int rays = 0, raysMeeting = 0, skipping = 0;
+    for (int y = 0; y < r.height; ++y)
+      for (int x = 0; x < r.width; ++x)
+      {
+        const float f = front[size_t(y) * r.width + x];
+        ASSERT_GE(f, 0.0f) << k.name; // every pixel written
+        const PixelRay pr = makePixelRay(p, s.vol.dims, x, y);
+        if (pr.span.empty())
+          continue;
+        ++rays;
+        Ray inBricks;
+        inBricks.origin = pr.ray.at(pr.span.t0) / float(grid.size);
+        inBricks.dir = pr.ray.dir / float(grid.size);
+        CellWalk walk;
+        walk.begin(inBricks, Interval{ 0.0f, pr.span.t1 - pr.span.t0 }, grid.count);
+        glm::ivec3 b;
+        float u0, u1;
+        while (walk.next(b, u0, u1))
+        {
+          const BrickStatistics& bs = grid.bricks[grid.indexOf(b)];
+          if (!containsIso(bs.min, bs.max, float(r.isovalue)))
+            continue;
+          ++raysMeeting;
+          ASSERT_LE(f, pr.span.t0 + u0) << k.name << ", pixel " << x << ", " << y;
+          skipping += f > pr.span.t0 + 1.0f;
+          break;
+        }
+      }
+    std::printf("[ figures  ] %s: %d rays in the box, %d meet a brick that may hold the surface, %d start a "
+                "voxel or more later\n",
+      k.name, rays, raysMeeting, skipping);
+    EXPECT_GT(raysMeeting, rays / 4) << k.name;
+    // Outside, the fronts skip the empty space around the sphere for most rays that meet it.
+    if (k.outside)
+      EXPECT_GT(skipping, raysMeeting / 2) << k.name;
+  }
+}
+
+// The fronts only shorten empty space: full frames are the same to the bit with them and
+// without, and predicted frames hit the same pixels at t within rounding (the walks' steps
+// are laid from where they start).
+TEST(Renderer, BrickFrontsChangeNoFullFrameAndPredictedOnesOnlyByRounding)
+{
+  const SphereScene s;
+  for (const bool predict : { false, true })
+  {
+    CpuRenderer with(2), without(2);
+    without.brickFronts = false;
+    VolumeBricks b1, b2;
+    View v1, v2;
+    FrameStatistics st1, st2;
+    uint64_t samplesWith = 0, samplesWithout = 0, skippedWith = 0, skippedWithout = 0;
+    for (int f = 0; f < 6; ++f)
+    {
+      FrameRequest r = s.request(3.0 * f, 128, f % 2 == 1);
+      r.settings.predictionEnabled = predict;
+      ASSERT_EQ(with.render(r, b1, v1, st1), Status::Ok);
+      ASSERT_EQ(without.render(r, b2, v2, st2), Status::Ok);
+      samplesWith += st1.samples;
+      samplesWithout += st2.samples;
+      skippedWith += st1.bricksSkipped;
+      skippedWithout += st2.bricksSkipped;
+      const float *t1 = v1.prediction.read(), *t2 = v2.prediction.read();
+      if (!predict)
+      {
+        EXPECT_EQ(v1.rgba, v2.rgba) << "frame " << f;
+        EXPECT_EQ(0, std::memcmp(v1.depth.data(), v2.depth.data(), v1.depth.size() * sizeof(float))) << f;
+        EXPECT_EQ(st1.cells, st2.cells) << "frame " << f;
+      }
+      for (size_t i = 0; i < v1.depth.size(); ++i)
+      {
+        ASSERT_EQ(t1[i] >= 0.0f, t2[i] >= 0.0f) << "frame " << f << ", pixel " << i;
+        if (t1[i] >= 0.0f)
+          ASSERT_NEAR(t1[i], t2[i], 1e-3f) << "frame " << f << ", pixel " << i;
+      }
+    }
+    std::printf("[ figures  ] %s: bricks passed without a sample %llu with the fronts, %llu without\n",
+      predict ? "predicted" : "full", (unsigned long long)skippedWith, (unsigned long long)skippedWithout);
+    EXPECT_LT(skippedWith, skippedWithout * 3 / 4);
+    if (!predict)
+      EXPECT_EQ(samplesWith, samplesWithout);
+  }
 }
 
 TEST(Renderer, StatisticsAccountForEveryPixel)

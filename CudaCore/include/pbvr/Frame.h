@@ -155,6 +155,10 @@ struct FrameParams
   /// the screen, row by row, 1 only where no pixel within motionRadius of any of the
   /// tile's pixels was predicted to hit. keepsMiss then needs no star test there.
   const uint8_t* quietTiles = nullptr;
+  /// Optional (the CPU backend makes it, brickFrontsOf): per pixel, a t before which its
+  /// ray meets no brick that may hold the isovalue. The ray's span starts there, so the
+  /// empty space in front of the surface costs no walk a move.
+  const float* brickFront = nullptr;
   bool hasPreviousCamera = false;      ///< the last frame's camera, for Predictor::Reprojection
   bool reproject = false;              ///< this frame's prediction is reprojected (prepareFrame decides)
   Camera previousCamera;               ///< (see lastFrameParams)
@@ -480,7 +484,9 @@ PBVR_HOSTDEV PixelResult renderPixel(
     res.kind = TraversalKind::KeptMiss;
     return res;
   }
-  const PixelRay pr = makePixelRay(p, vol.dims, x, y);
+  PixelRay pr = makePixelRay(p, vol.dims, x, y);
+  if (p.brickFront && !pr.span.empty())
+    pr.span.t0 = minf(maxf(pr.span.t0, p.brickFront[i]), pr.span.t1);
   res.kind = chooseTraversal(predictionState(predicted), !pr.span.empty(), p.fullFrame);
   if (res.kind != TraversalKind::None && res.kind != TraversalKind::Full)
   {

@@ -75,6 +75,14 @@ struct FrameStatistics
   CpuCode cpuCode = CpuCode::Baseline; ///< the CPU backend: the copy of its code that rendered the frame
 };
 
+/// A brick's part of FrameParams::brickFront: pixels [x0, x1] x [y0, y1] and the least t
+/// of any of its points along any ray.
+struct FrontRect
+{
+  int x0, y0, x1, y1;
+  float t;
+};
+
 /// Per-view state and outputs.
 struct View
 {
@@ -84,6 +92,8 @@ struct View
   std::vector<uint8_t> traversal; ///< TraversalKind per pixel of the last frame
   std::vector<float> reprojected; ///< Predictor::Reprojection: the buffer this frame reads
   std::vector<uint8_t> quietTiles; ///< FrameParams::quietTiles (CPU backend)
+  std::vector<float> brickFront;     ///< FrameParams::brickFront (CPU backend)
+  std::vector<FrontRect> frontRects; ///< brickFrontsOf's scratch
 };
 
 class Renderer
@@ -112,6 +122,10 @@ public:
   int threads() const { return threads_; }
   /// Tile edge in pixels (the unit of parallel work).
   int tileSize = 16;
+  /// Each frame starts its rays at the bricks that may hold the isovalue
+  /// (FrameParams::brickFront). Off, they start at the box: full traversal gives the same
+  /// frames to the bit, the sampled walks the same to rounding.
+  bool brickFronts = true;
   CpuCode code() const { return code_; }
   /// Renders with `code` from the next frame on; false (and no change) where it does not
   /// run (cpuCodeRuns).
@@ -202,6 +216,19 @@ void reproject(const FrameParams& now, const float* in, float* out);
 /// hit lies within `radius` + kQuietTile (the star is then read). `hitTiles` is scratch
 /// of the same size.
 void quietTilesOf(const float* t, int width, int height, int radius, uint8_t* hitTiles, uint8_t* quiet);
+
+/// FrameParams::brickFront for `p`'s camera and the bricks of `grid` that may hold
+/// `p.isovalue`: `front` (width x height) gets, per pixel, the least t of the bricks whose
+/// rectangle covers it, kFar where none does. Each such brick covers the bounding
+/// rectangle of its projected corners, a pixel wider on each side, at the least t of any of
+/// its points. A ray through a point of the brick passes through that point's pixel, so no
+/// ray meets such a brick before its pixel's front. Only bricks that a ray from the eye
+/// can enter from outside them are drawn: one entered from a brick that may hold the
+/// isovalue lies behind that brick's t. A brick with a corner behind (or almost on) the
+/// eye's plane covers the screen. Returns false, with `front` untouched, where the rays do
+/// not start at the eye (an unusual projection), and the frame is then rendered without.
+/// `rects` is scratch.
+bool brickFrontsOf(const FrameParams& p, const BrickGrid& grid, std::vector<FrontRect>& rects, float* front);
 
 /// Validation alone (also used by callers that want the message before rendering).
 Status validate(const FrameRequest& request);
