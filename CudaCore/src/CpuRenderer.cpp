@@ -256,7 +256,7 @@ bool brickFrontsOf(const FrameParams& p, const BrickGrid& grid, std::vector<Fron
         return false;
     }
   const float iso = float(p.isovalue);
-  const glm::vec3 cells(grid.cells);
+  const glm::vec3 cells(grid.cells), margin = 1e-3f + 1e-5f * glm::abs(eye);
   auto mayHold = [&](glm::ivec3 b) {
     const BrickStatistics& st = grid.bricks[grid.indexOf(b)];
     return containsIso(st.min, st.max, iso);
@@ -270,7 +270,6 @@ bool brickFrontsOf(const FrameParams& p, const BrickGrid& grid, std::vector<Fron
         if (!mayHold(b))
           continue;
         const glm::vec3 lo = glm::vec3(b * grid.size), hi = glm::min(lo + float(grid.size), cells);
-        const glm::vec3 margin = 1e-3f + 1e-5f * glm::abs(eye);
         const bool holdsEye = !cam.parallel && glm::all(glm::greaterThanEqual(eye, lo - margin)) &&
           glm::all(glm::lessThanEqual(eye, hi + margin));
         // A ray from the eye enters the brick through a face turned to the eye (for
@@ -299,8 +298,9 @@ bool brickFrontsOf(const FrameParams& p, const BrickGrid& grid, std::vector<Fron
           const glm::vec4 q = c0 + (k & 1 ? ex : glm::vec4(0.0f)) + (k & 2 ? ey : glm::vec4(0.0f)) +
             (k & 4 ? ez : glm::vec4(0.0f));
           // Behind the eye, or so near its plane that the projection is unreliable.
-          if (!(q.w > 1e-3f * (std::fabs(q.x) + std::fabs(q.y) + std::fabs(q.z))))
-            behind = true;
+          behind = !(q.w > 1e-3f * (std::fabs(q.x) + std::fabs(q.y) + std::fabs(q.z)));
+          if (behind)
+            break;
           const glm::vec2 px = clipToPixel(q, w, h);
           a = glm::min(a, px);
           c = glm::max(c, px);
@@ -435,8 +435,8 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   stats.motionRadius = params.motionRadius;
   stats.reprojected = params.reproject;
   stats.bufferBytes = view.prediction.bytes() + view.rgba.size() + view.depth.size() * sizeof(float) +
-    view.traversal.size() + view.reprojected.size() * sizeof(float) + view.quietTiles.size() + view.brickFront.size() * sizeof(float) +
-    view.frontRects.capacity() * sizeof(FrontRect) + bricks.bytes();
+    view.traversal.size() + view.reprojected.size() * sizeof(float) + view.quietTiles.size() +
+    view.brickFront.size() * sizeof(float) + view.frontRects.capacity() * sizeof(FrontRect) + bricks.bytes();
   return Status::Ok;
 }
 
