@@ -146,14 +146,16 @@ float depthMotionVoxels(const FrameParams& now, glm::ivec3 dims)
   return most;
 }
 
-void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int height, glm::ivec2& lo, glm::ivec2& hi)
+void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxLo, glm::vec3 boxHi, int width, int height,
+  glm::ivec2& lo, glm::ivec2& hi)
 {
   lo = glm::ivec2(0);
   hi = glm::ivec2(width - 1, height - 1);
   glm::vec2 a(kFar), b(-kFar);
   for (int i = 0; i < 8; ++i)
   {
-    const glm::vec4 c = indexToClip * glm::vec4(i & 1 ? boxHi.x : 0.0f, i & 2 ? boxHi.y : 0.0f, i & 4 ? boxHi.z : 0.0f, 1.0f);
+    const glm::vec4 c = indexToClip *
+      glm::vec4(i & 1 ? boxHi.x : boxLo.x, i & 2 ? boxHi.y : boxLo.y, i & 4 ? boxHi.z : boxLo.z, 1.0f);
     // Behind the eye, or so near its plane that the projection is unreliable.
     if (!(c.w > 1e-6f * (std::fabs(c.x) + std::fabs(c.y) + std::fabs(c.z))))
       return;
@@ -287,38 +289,19 @@ bool brickFrontsOf(const FrameParams& p, const BrickGrid& grid, std::vector<Fron
           }
         if (!open)
           continue;
-        // The corners' clip coordinates: the one at lo and the edges' images added.
-        const glm::vec4 c0 = cam.indexToClip * glm::vec4(lo, 1.0f);
-        const glm::vec4 ex = cam.indexToClip[0] * (hi.x - lo.x), ey = cam.indexToClip[1] * (hi.y - lo.y),
-                        ez = cam.indexToClip[2] * (hi.z - lo.z);
-        glm::vec2 a(kFar), c(-kFar);
-        bool behind = holdsEye;
-        for (int k = 0; k < 8 && !behind; ++k)
-        {
-          const glm::vec4 q = c0 + (k & 1 ? ex : glm::vec4(0.0f)) + (k & 2 ? ey : glm::vec4(0.0f)) +
-            (k & 4 ? ez : glm::vec4(0.0f));
-          // Behind the eye, or so near its plane that the projection is unreliable.
-          behind = !(q.w > 1e-3f * (std::fabs(q.x) + std::fabs(q.y) + std::fabs(q.z)));
-          if (behind)
-            break;
-          const glm::vec2 px = clipToPixel(q, w, h);
-          a = glm::min(a, px);
-          c = glm::max(c, px);
-        }
         // The least t: the eye's distance from the box, or along parallel rays the least
         // depth of a corner; less a margin for the rays' rounding.
         float t = glm::length(glm::max(glm::max(lo - eye, eye - hi), glm::vec3(0.0f)));
         if (cam.parallel)
           t = glm::dot(lo - eye, viewDir) + glm::dot(glm::min((hi - lo) * viewDir, glm::vec3(0.0f)), glm::vec3(1.0f));
         FrontRect r{ 0, 0, w - 1, h - 1, std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f) };
-        if (!behind)
+        if (!holdsEye)
         {
-          if (c.x < -1.0f || c.y < -1.0f || a.x > float(w) + 1.0f || a.y > float(h) + 1.0f)
+          glm::ivec2 a, c;
+          screenBoxOf(cam.indexToClip, lo, hi, w, h, a, c);
+          if (a.x > c.x || a.y > c.y)
             continue; // off screen
-          r.x0 = int(std::max(std::floor(a.x) - 1.0f, 0.0f));
-          r.y0 = int(std::max(std::floor(a.y) - 1.0f, 0.0f));
-          r.x1 = int(std::min(std::floor(c.x) + 1.0f, float(w - 1)));
-          r.y1 = int(std::min(std::floor(c.y) + 1.0f, float(h - 1)));
+          r = { a.x, a.y, c.x, c.y, r.t };
         }
         rects.push_back(r);
       }
@@ -416,7 +399,8 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   params.fullFrame = plan.fullFrame;
   params.pixelStride = plan.sparseFrame ? r.previewSampleDistance : 1;
   params.refreshPhase = plan.refreshPhase;
-  screenBoxOf(camera.indexToClip, glm::vec3(r.volume.dims - 1), r.width, r.height, params.boxLo, params.boxHi);
+  screenBoxOf(camera.indexToClip, glm::vec3(0.0f), glm::vec3(r.volume.dims - 1), r.width, r.height, params.boxLo,
+    params.boxHi);
   params.motionRadius = !plan.fullFrame && hadCamera ? screenMotionPixels(lastCamera.indexToClip, camera.indexToClip,
                                                          glm::vec3(r.volume.dims - 1), r.width, r.height)
                                                      : -1;

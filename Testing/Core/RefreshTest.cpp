@@ -470,7 +470,7 @@ TEST(Refresh, NoPixelOutsideTheScreenRectangleSeesTheBox)
       p.height = r.height;
       p.camera = cameraOf(r);
       glm::ivec2 lo, hi;
-      screenBoxOf(p.camera.indexToClip, glm::vec3(47.0f), r.width, r.height, lo, hi);
+      screenBoxOf(p.camera.indexToClip, glm::vec3(0.0f), glm::vec3(47.0f), r.width, r.height, lo, hi);
       int inside = 0;
       for (int y = 0; y < r.height; ++y)
         for (int x = 0; x < r.width; ++x)

@@ -192,10 +192,12 @@ int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 box
 /// frame's (depthAlongRays): what decides Predictor::Adaptive. `now` must have a previous
 /// camera.
 float depthMotionVoxels(const FrameParams& now, glm::ivec3 dims);
-/// The pixels that can see the box [0, boxHi]: the bounding rectangle of its corners'
-/// projections, widened by two pixels for rounding, into lo and hi (inclusive). Leaves
-/// the whole screen when a corner is not in front of the camera.
-void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxHi, int width, int height, glm::ivec2& lo, glm::ivec2& hi);
+/// The pixels that can see the box [boxLo, boxHi]: the bounding rectangle of its corners'
+/// projections, widened by two pixels for rounding, into lo and hi (inclusive); lo > hi
+/// where the box is off screen. Leaves the whole screen when a corner is not in front of
+/// the camera.
+void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxLo, glm::vec3 boxHi, int width, int height,
+  glm::ivec2& lo, glm::ivec2& hi);
 
 /// Nanoseconds per trilinear sample of `vol` on one thread, sampled the way the minimum
 /// work of a hit samples: around each of `hits` random points, a 2-sample bracket of 3
@@ -219,9 +221,8 @@ void quietTilesOf(const float* t, int width, int height, int radius, uint8_t* hi
 
 /// FrameParams::brickFront for `p`'s camera and the bricks of `grid` that may hold
 /// `p.isovalue`: `front` (width x height) gets, per pixel, the least t of the bricks whose
-/// rectangle covers it, kFar where none does. Each such brick covers the bounding
-/// rectangle of its projected corners, a pixel wider on each side, at the least t of any of
-/// its points. A ray through a point of the brick passes through that point's pixel, so no
+/// rectangle covers it, kFar where none does. Each such brick covers its screenBoxOf
+/// rectangle at the least t of any of its points. A ray through a point of the brick passes through that point's pixel, so no
 /// ray meets such a brick before its pixel's front. Only bricks that a ray from the eye
 /// can enter from outside them are drawn: one entered from a brick that may hold the
 /// isovalue lies behind that brick's t. A brick with a corner behind (or almost on) the
