@@ -222,8 +222,9 @@ void quietTilesOf(const float* t, int width, int height, int radius, uint8_t* hi
 /// FrameParams::brickFront for `p`'s camera and the bricks of `grid` that may hold
 /// `p.isovalue`: `front` (width x height) gets, per pixel, the least t of the bricks whose
 /// rectangle covers it, kFar where none does. Each such brick covers its screenBoxOf
-/// rectangle at the least t of any of its points. A ray through a point of the brick passes through that point's pixel, so no
-/// ray meets such a brick before its pixel's front. Only bricks that a ray from the eye
+/// rectangle at the least t of any of its points. A ray through a point of the brick
+/// passes through that point's pixel, so no ray meets such a brick before its pixel's
+/// front. Only bricks that a ray from the eye
 /// can enter from outside them are drawn: one entered from a brick that may hold the
 /// isovalue lies behind that brick's t. A brick with a corner behind (or almost on) the
 /// eye's plane covers the screen. Returns false, with `front` untouched, where the rays do
