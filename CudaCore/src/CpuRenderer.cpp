@@ -147,15 +147,20 @@ float depthMotionVoxels(const FrameParams& now, glm::ivec3 dims)
 }
 
 void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxLo, glm::vec3 boxHi, int width, int height,
-  glm::ivec2& lo, glm::ivec2& hi)
+  glm::ivec2& lo, glm::ivec2& hi, float margin)
 {
   lo = glm::ivec2(0);
   hi = glm::ivec2(width - 1, height - 1);
+  // The corners from one product and the box's three edges: the fronts project tens of
+  // thousands of boxes a frame.
+  const glm::vec3 e = boxHi - boxLo;
+  const glm::vec4 c0 = indexToClip * glm::vec4(boxLo, 1.0f);
+  const glm::vec4 ex = indexToClip[0] * e.x, ey = indexToClip[1] * e.y, ez = indexToClip[2] * e.z;
   glm::vec2 a(kFar), b(-kFar);
   for (int i = 0; i < 8; ++i)
   {
-    const glm::vec4 c = indexToClip *
-      glm::vec4(i & 1 ? boxHi.x : boxLo.x, i & 2 ? boxHi.y : boxLo.y, i & 4 ? boxHi.z : boxLo.z, 1.0f);
+    const glm::vec4 zero(0.0f);
+    const glm::vec4 c = c0 + (i & 1 ? ex : zero) + (i & 2 ? ey : zero) + (i & 4 ? ez : zero);
     // Behind the eye, or so near its plane that the projection is unreliable.
     if (!(c.w > 1e-6f * (std::fabs(c.x) + std::fabs(c.y) + std::fabs(c.z))))
       return;
@@ -163,15 +168,16 @@ void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxLo, glm::vec3 boxHi,
     a = glm::min(a, px);
     b = glm::max(b, px);
   }
+  // Pixel x's centre is x + 0.5: the pixels whose centres lie in [a - margin, b + margin].
   const glm::vec2 limit(float(width - 1), float(height - 1));
-  const glm::vec2 fl = glm::clamp(glm::floor(a) - 2.0f, glm::vec2(-1.0f), limit + 1.0f);
-  const glm::vec2 fh = glm::clamp(glm::floor(b) + 2.0f, glm::vec2(-1.0f), limit + 1.0f);
+  const glm::vec2 fl = glm::clamp(glm::ceil(a - 0.5f - margin), glm::vec2(-1.0f), limit + 1.0f);
+  const glm::vec2 fh = glm::clamp(glm::floor(b - 0.5f + margin), glm::vec2(-1.0f), limit + 1.0f);
   lo = glm::max(glm::ivec2(fl), glm::ivec2(0));
   hi = glm::min(glm::ivec2(fh), glm::ivec2(width - 1, height - 1));
-  if (fh.x < 0.0f || fh.y < 0.0f || fl.x > limit.x || fl.y > limit.y)
+  if (fh.x < 0.0f || fh.y < 0.0f || fl.x > limit.x || fl.y > limit.y || fl.x > fh.x || fl.y > fh.y)
   {
     lo = glm::ivec2(1);
-    hi = glm::ivec2(0); // the box is off screen: no pixel sees it
+    hi = glm::ivec2(0); // the box is off screen, or between pixel centres: no pixel sees it
   }
 }
 
@@ -240,7 +246,8 @@ void quietTilesOf(const float* t, int w, int h, int radius, uint8_t* hit, uint8_
   }
 }
 
-bool brickFrontsOf(const FrameParams& p, const BrickGrid& grid, std::vector<FrontRect>& rects, float* front)
+bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<FrontRect>& rects,
+  std::vector<uint32_t>& bands, float* front)
 {
   const int w = p.width, h = p.height;
   const Camera& cam = p.camera;
@@ -258,23 +265,26 @@ bool brickFrontsOf(const FrameParams& p, const BrickGrid& grid, std::vector<Fron
         return false;
     }
   const float iso = float(p.isovalue);
-  const glm::vec3 cells(grid.cells), margin = 1e-3f + 1e-5f * glm::abs(eye);
+  const glm::vec3 cells(blocks.cells), margin = 1e-3f + 1e-5f * glm::abs(eye);
   auto mayHold = [&](glm::ivec3 b) {
-    const BrickStatistics& st = grid.bricks[grid.indexOf(b)];
-    return containsIso(st.min, st.max, iso);
+    const BrickRange& r = blocks.ranges[blocks.indexOf(b)];
+    return containsIso(r.min, r.max, iso);
   };
+  // Blocks that cover the whole screen (the eye's, or one with a corner behind its plane)
+  // are one t, the least of theirs, rather than rectangles.
+  float screenT = kFar;
   rects.clear();
-  for (int z = 0; z < grid.count.z; ++z)
-    for (int y = 0; y < grid.count.y; ++y)
-      for (int x = 0; x < grid.count.x; ++x)
+  for (int z = 0; z < blocks.count.z; ++z)
+    for (int y = 0; y < blocks.count.y; ++y)
+      for (int x = 0; x < blocks.count.x; ++x)
       {
         const glm::ivec3 b(x, y, z);
         if (!mayHold(b))
           continue;
-        const glm::vec3 lo = glm::vec3(b * grid.size), hi = glm::min(lo + float(grid.size), cells);
+        const glm::vec3 lo = glm::vec3(b * kFrontBlock), hi = glm::min(lo + float(kFrontBlock), cells);
         const bool holdsEye = !cam.parallel && glm::all(glm::greaterThanEqual(eye, lo - margin)) &&
           glm::all(glm::lessThanEqual(eye, hi + margin));
-        // A ray from the eye enters the brick through a face turned to the eye (for
+        // A ray from the eye enters the block through a face turned to the eye (for
         // parallel rays, to their direction). Where every such face's neighbour may hold
         // the isovalue the ray was in that neighbour first, at a t no greater.
         bool open = holdsEye;
@@ -285,7 +295,7 @@ bool brickFrontsOf(const FrameParams& p, const BrickGrid& grid, std::vector<Fron
                                              : (side == 0 ? eye[a] <= lo[a] + margin[a] : eye[a] >= hi[a] - margin[a]);
             glm::ivec3 nb = b;
             nb[a] += side == 0 ? -1 : 1;
-            open = turned && (nb[a] < 0 || nb[a] >= grid.count[a] || !mayHold(nb));
+            open = turned && (nb[a] < 0 || nb[a] >= blocks.count[a] || !mayHold(nb));
           }
         if (!open)
           continue;
@@ -294,26 +304,56 @@ bool brickFrontsOf(const FrameParams& p, const BrickGrid& grid, std::vector<Fron
         float t = glm::length(glm::max(glm::max(lo - eye, eye - hi), glm::vec3(0.0f)));
         if (cam.parallel)
           t = glm::dot(lo - eye, viewDir) + glm::dot(glm::min((hi - lo) * viewDir, glm::vec3(0.0f)), glm::vec3(1.0f));
-        FrontRect r{ 0, 0, w - 1, h - 1, std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f) };
+        t = std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f);
+        glm::ivec2 a(0), c(w - 1, h - 1);
         if (!holdsEye)
-        {
-          glm::ivec2 a, c;
-          screenBoxOf(cam.indexToClip, lo, hi, w, h, a, c);
-          if (a.x > c.x || a.y > c.y)
-            continue; // off screen
-          r = { a.x, a.y, c.x, c.y, r.t };
-        }
-        rects.push_back(r);
+          screenBoxOf(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);
+        if (a.x > c.x || a.y > c.y)
+          continue; // off screen
+        if (a == glm::ivec2(0) && c == glm::ivec2(w - 1, h - 1))
+          screenT = std::min(screenT, t);
+        else
+          rects.push_back({ a.x, a.y, c.x, c.y, t });
       }
-  tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& rows) {
-    std::fill(front + size_t(rows.begin()) * size_t(w), front + size_t(rows.end()) * size_t(w), kFar);
-    for (const FrontRect& r : rects)
-      for (int y = std::max(r.y0, rows.begin()); y <= std::min(r.y1, rows.end() - 1); ++y)
+  // The rectangles listed by the bands of kBand rows they reach (a counting sort: `bands`
+  // holds the bands' starts, then the lists), so that each band, drawn by one thread,
+  // reads only its own.
+  constexpr int kBand = 8;
+  const int nBands = (h + kBand - 1) / kBand;
+  size_t entries = 0;
+  for (const FrontRect& r : rects)
+    entries += size_t(r.y1 / kBand - r.y0 / kBand + 1);
+  bands.assign(size_t(nBands) + 1 + entries, 0u);
+  uint32_t* start = bands.data();
+  uint32_t* list = start + nBands + 1;
+  for (const FrontRect& r : rects)
+    for (int band = r.y0 / kBand; band <= r.y1 / kBand; ++band)
+      ++start[band + 1];
+  for (int band = 0; band < nBands; ++band)
+    start[band + 1] += start[band];
+  for (size_t k = 0; k < rects.size(); ++k)
+    for (int band = rects[k].y0 / kBand; band <= rects[k].y1 / kBand; ++band)
+      list[start[band]++] = uint32_t(k);
+  // Each start has moved to its band's end, which is the next band's start.
+  for (int band = nBands; band > 0; --band)
+    start[band] = start[band - 1];
+  start[0] = 0;
+  tbb::parallel_for(tbb::blocked_range<int>(0, nBands), [&](const tbb::blocked_range<int>& range) {
+    for (int band = range.begin(); band != range.end(); ++band)
+    {
+      const int y0 = band * kBand, y1 = std::min(y0 + kBand, h);
+      std::fill(front + size_t(y0) * size_t(w), front + size_t(y1) * size_t(w), screenT);
+      for (uint32_t e = start[band]; e != start[band + 1]; ++e)
       {
-        float* row = front + size_t(y) * size_t(w);
-        for (int x = r.x0; x <= r.x1; ++x)
-          row[x] = std::min(row[x], r.t);
+        const FrontRect& r = rects[list[e]];
+        for (int y = std::max(r.y0, y0); y <= std::min(r.y1, y1 - 1); ++y)
+        {
+          float* row = front + size_t(y) * size_t(w);
+          for (int x = r.x0; x <= r.x1; ++x)
+            row[x] = std::min(row[x], r.t);
+        }
       }
+    }
   });
   return true;
 }
@@ -420,7 +460,7 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   stats.reprojected = params.reproject;
   stats.bufferBytes = view.prediction.bytes() + view.rgba.size() + view.depth.size() * sizeof(float) +
     view.traversal.size() + view.reprojected.size() * sizeof(float) + view.quietTiles.size() +
-    view.brickFront.size() * sizeof(float) + view.frontRects.capacity() * sizeof(FrontRect) + bricks.bytes();
+    view.brickFront.size() * sizeof(float) + view.frontRects.capacity() * sizeof(FrontRect) + view.frontBands.capacity() * sizeof(uint32_t) + bricks.bytes();
   return Status::Ok;
 }
 
@@ -487,7 +527,9 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
     {
       view.brickFront.resize(size_t(r.width) * size_t(r.height));
       bool made = false;
-      auto pass = [&] { made = brickFrontsOf(params, bricks.grid(), view.frontRects, view.brickFront.data()); };
+      auto pass = [&] {
+        made = brickFrontsOf(params, bricks.frontBlocks(), view.frontRects, view.frontBands, view.brickFront.data());
+      };
       if (threads_ > 0)
         tbb::task_arena(threads_).execute(pass);
       else

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <new>
+#include <type_traits>
 
 namespace pbvr
 {
@@ -31,6 +32,45 @@ float roundUp(double v)
   return f;
 }
 
+// The least and greatest finite voxel of [lo, hi] (inclusive), compared in the native
+// type (a double would be exact too, but slower). `any` is false where none is finite.
+struct VoxelRange
+{
+  double min = 0.0, max = 0.0;
+  bool any = false;
+};
+
+template <class V>
+VoxelRange voxelRange(const V& vol, glm::ivec3 lo, glm::ivec3 hi)
+{
+  using T = typename V::Scalar;
+  T mn{}, mx{};
+  bool any = false;
+  for (int k = lo.z; k <= hi.z; ++k)
+    for (int j = lo.y; j <= hi.y; ++j)
+      for (int i = lo.x; i <= hi.x; ++i)
+      {
+        const T v = vol.native(i, j, k);
+        if constexpr (std::is_floating_point_v<T>)
+          if (!std::isfinite(v)) // NaN and +-Inf voxels never count as holding the isovalue
+            continue;
+        mn = !any || v < mn ? v : mn;
+        mx = !any || v > mx ? v : mx;
+        any = true;
+      }
+  return { double(mn), double(mx), any };
+}
+
+// The range of [lo, hi] rounded outward to float; NaN, which contains no isovalue, where
+// no voxel is finite (an inverted range [+inf, -inf] would contain every isovalue:
+// containsIso accepts both orders).
+BrickRange rangeOf(const VoxelRange& r)
+{
+  if (!r.any)
+    return { std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::quiet_NaN() };
+  return { roundDown(r.min), roundUp(r.max) };
+}
+
 // A brick's statistics with its variance as m 4^e (`variance` m, `exponent` e): values
 // beyond ~1e150 (double data) overflow the sums of squares, so those bricks are summed
 // again scaled by 2^-e (exact). build() brings every variance to one common power of two
@@ -48,7 +88,13 @@ BrickMoments brickOf(const V& vol, glm::ivec3 b, int size)
 {
   const glm::ivec3 lo = b * size;
   const glm::ivec3 hi = glm::min((b + 1) * size, vol.dims - 1);
-  double mn = std::numeric_limits<double>::infinity(), mx = -mn;
+  const VoxelRange range = voxelRange(vol, lo, hi);
+  BrickMoments m;
+  const BrickRange r = rangeOf(range);
+  m.stats.min = r.min;
+  m.stats.max = r.max;
+  if (!range.any)
+    return m;
   // Shifted sums (shift = first finite value) keep the variance accurate for data with
   // a large offset, such as values near 1e7 that vary by a few units.
   double shift = 0.0, sum = 0.0, sumSq = 0.0;
@@ -62,37 +108,24 @@ BrickMoments brickOf(const V& vol, glm::ivec3 b, int size)
         for (int i = lo.x; i <= hi.x; ++i)
         {
           // The native value: at() widens to float, which would round int32 values such
-          // as 2^24 + 1 inward before the outward rounding below.
+          // as 2^24 + 1.
           const double v = double(vol.native(i, j, k));
-          if (!std::isfinite(v)) // NaN and +-Inf voxels never count as holding the isovalue
+          if (!std::isfinite(v))
             continue;
           if (n == 0)
             shift = v;
-          mn = v < mn ? v : mn;
-          mx = v > mx ? v : mx;
           const double d = v * scale - shift * scale;
           sum += d;
           sumSq += d * d;
           ++n;
         }
   };
-  BrickMoments m;
   moments(0);
-  if (n == 0)
-  {
-    // No finite voxel: a NaN range, which contains no isovalue. (An inverted range
-    // [+inf, -inf] would contain every isovalue: containsIso accepts both orders.)
-    m.stats.min = m.stats.max = std::numeric_limits<float>::quiet_NaN();
-    m.stats.variance = 0.0f;
-    return m;
-  }
   if (!std::isfinite(sumSq))
   {
-    m.exponent = std::ilogb(std::fmax(std::fabs(mn), std::fabs(mx)));
+    m.exponent = std::ilogb(std::fmax(std::fabs(range.min), std::fabs(range.max)));
     moments(m.exponent);
   }
-  m.stats.min = roundDown(mn);
-  m.stats.max = roundUp(mx);
   const double mean = sum / double(n);
   m.variance = std::fmax(0.0, sumSq / double(n) - mean * mean);
   return m;
@@ -104,6 +137,7 @@ void VolumeBricks::clear()
 {
   stats_.clear();
   regions_.clear();
+  blocks_.clear();
   clearance_.clear();
   clearanceValid_ = false;
   valid_ = false;
@@ -124,10 +158,13 @@ Status VolumeBricks::build(const VolumeDesc& volume, int brickSize)
   std::vector<double> variance;
   std::vector<int> exponent;
   regionCount_ = (count_ + kRegionBricks - 1) / kRegionBricks;
+  blockCount_ = (cells_ + kFrontBlock - 1) / kFrontBlock;
+  const int64_t blocks = int64_t(blockCount_.x) * blockCount_.y * blockCount_.z;
   try
   {
     stats_.assign(size_t(total), BrickStatistics{});
     regions_.assign(size_t(regionCount_.x) * size_t(regionCount_.y) * size_t(regionCount_.z), BrickRange{});
+    blocks_.assign(size_t(blocks), BrickRange{});
     variance.assign(size_t(total), 0.0);
     exponent.assign(size_t(total), 0);
   }
@@ -135,6 +172,7 @@ Status VolumeBricks::build(const VolumeDesc& volume, int brickSize)
   {
     stats_.clear();
     regions_.clear();
+    blocks_.clear();
     return Status::OutOfMemory;
   }
   visitVolume(volume, [&](auto vol) {
@@ -146,6 +184,15 @@ Status VolumeBricks::build(const VolumeDesc& volume, int brickSize)
         stats_[size_t(b)] = m.stats;
         variance[size_t(b)] = m.variance;
         exponent[size_t(b)] = m.exponent;
+      }
+    });
+    tbb::parallel_for(tbb::blocked_range<int64_t>(0, blocks), [&](const tbb::blocked_range<int64_t>& r) {
+      for (int64_t b = r.begin(); b != r.end(); ++b)
+      {
+        const glm::ivec3 c(int(b % blockCount_.x), int((b / blockCount_.x) % blockCount_.y),
+          int(b / (int64_t(blockCount_.x) * blockCount_.y)));
+        const glm::ivec3 lo = c * kFrontBlock;
+        blocks_[size_t(b)] = rangeOf(voxelRange(vol, lo, glm::min(lo + kFrontBlock, vol.dims - 1)));
       }
     });
   });
@@ -278,6 +325,15 @@ void VolumeBricks::updateClearance(float iso)
   pass(-1);
   clearanceIso_ = iso;
   clearanceValid_ = true;
+}
+
+FrontBlocks VolumeBricks::frontBlocks() const
+{
+  FrontBlocks f;
+  f.ranges = blocks_.data();
+  f.count = blockCount_;
+  f.cells = cells_;
+  return f;
 }
 
 BrickGrid VolumeBricks::grid() const

@@ -96,6 +96,17 @@ void checkStatistics(const std::vector<T>& data, glm::ivec3 dims, int B)
   }
   EXPECT_NEAR(bricks.varianceMin(), vMin, 1e-5 * std::max(1.0, vMin));
   EXPECT_NEAR(bricks.varianceMax(), vMax, 1e-5 * std::max(1.0, vMax));
+  // The brick fronts' blocks: the ranges of bricks of kFrontBlock cells, whatever B is.
+  glm::ivec3 blockCount;
+  const std::vector<NaiveBrick> blockRef = naiveBricks(data, dims, kFrontBlock, blockCount);
+  const FrontBlocks f = bricks.frontBlocks();
+  ASSERT_EQ(f.count, blockCount);
+  ASSERT_EQ(f.cells, g.cells);
+  for (size_t b = 0; b < blockRef.size(); ++b)
+  {
+    EXPECT_EQ(double(f.ranges[b].min), blockRef[b].min) << "block " << b;
+    EXPECT_EQ(double(f.ranges[b].max), blockRef[b].max) << "block " << b;
+  }
 }
 
 template <class T>
@@ -183,6 +194,14 @@ TEST(Bricks, BrickOfOnlyNaNNeverContainsAnIsovalue)
   EXPECT_EQ(bricks.statistics()[0].min, 5.0f);
   EXPECT_EQ(bricks.statistics()[0].max, 8.0f);
   EXPECT_EQ(bricks.statistics()[1].variance, 0.0f);
+  // The fronts' blocks of 4 cells are these bricks: the NaN one holds nothing either.
+  static_assert(kFrontBlock == 4, "the layout above assumes blocks of 4 cells");
+  const FrontBlocks f = bricks.frontBlocks();
+  ASSERT_EQ(f.count, glm::ivec3(2, 1, 1));
+  for (float iso : { 0.0f, 5.0f, 7.0f, -INFINITY, INFINITY, nan })
+    EXPECT_FALSE(containsIso(f.ranges[1].min, f.ranges[1].max, iso)) << "iso " << iso;
+  EXPECT_EQ(f.ranges[0].min, 5.0f);
+  EXPECT_EQ(f.ranges[0].max, 8.0f);
 }
 
 // A region's range is the union of its bricks' ranges (so it excludes an isovalue only

@@ -469,18 +469,24 @@ TEST(Refresh, NoPixelOutsideTheScreenRectangleSeesTheBox)
       p.width = r.width;
       p.height = r.height;
       p.camera = cameraOf(r);
-      glm::ivec2 lo, hi;
-      screenBoxOf(p.camera.indexToClip, glm::vec3(0.0f), glm::vec3(47.0f), r.width, r.height, lo, hi);
-      int inside = 0;
-      for (int y = 0; y < r.height; ++y)
-        for (int x = 0; x < r.width; ++x)
-        {
-          const bool seesBox = !makePixelRay(p, s.dims, x, y).span.empty();
-          const bool inRect = x >= lo.x && x <= hi.x && y >= lo.y && y <= hi.y;
-          inside += inRect;
-          EXPECT_FALSE(seesBox && !inRect) << "pixel " << x << "," << y << " parallel " << parallel;
-        }
-      EXPECT_GT(inside, 0);
+      // The box's own margin, and the brick fronts' (which leaves out every pixel whose
+      // centre lies more than a twentieth of a pixel outside the corners' rectangle).
+      for (const float margin : { 2.0f, kFrontMarginPixels })
+      {
+        glm::ivec2 lo, hi;
+        screenBoxOf(p.camera.indexToClip, glm::vec3(0.0f), glm::vec3(47.0f), r.width, r.height, lo, hi, margin);
+        int inside = 0;
+        for (int y = 0; y < r.height; ++y)
+          for (int x = 0; x < r.width; ++x)
+          {
+            const bool seesBox = !makePixelRay(p, s.dims, x, y).span.empty();
+            const bool inRect = x >= lo.x && x <= hi.x && y >= lo.y && y <= hi.y;
+            inside += inRect;
+            EXPECT_FALSE(seesBox && !inRect)
+              << "pixel " << x << "," << y << " parallel " << parallel << " margin " << margin;
+          }
+        EXPECT_GT(inside, 0);
+      }
     }
 }
 

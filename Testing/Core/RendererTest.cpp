@@ -293,11 +293,11 @@ TEST(Renderer, QuietTilesKeepTheSameMissesAsTheStar)
   EXPECT_GT(keptQuiet, kept / 2);
 }
 
-// brickFrontsOf, where the rays start: no ray meets a brick that may hold the isovalue
-// before its pixel's front. The first such brick of each pixel's ray, found by walking the
-// brick grid from the box, is entered at a t no less than the front. Cameras outside the
-// volume (perspective and parallel, along an axis too), inside it in empty space, and
-// inside a brick that may hold the isovalue.
+// brickFrontsOf, where the rays start: no ray meets a block (kFrontBlock^3 cells) that may
+// hold the isovalue before its pixel's front. The first such block of each pixel's ray,
+// found by walking the block grid from the box, is entered at a t no less than the front.
+// Cameras outside the volume (perspective and parallel, along an axis too), inside it in
+// empty space, and inside a block that may hold the isovalue.
 TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
 {
   const SphereScene s;
@@ -313,6 +313,8 @@ TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
     { "perspective", test::orbitEye(c, 150.0, 30.0), c + off, false, true },
     { "parallel", test::orbitEye(c, 150.0, 75.0), c + off, true, true },
     { "along z", c + glm::dvec3(0.0, 0.0, 120.0), c + off, false, true },
+    // So far that a block is about a pixel across: some lie between pixel centres.
+    { "far", test::orbitEye(c, 900.0, 40.0), c + off, false, true },
     // Looking across the sphere, so that the far plane lies beyond it.
     { "inside, in empty space", c + glm::dvec3(3.0, 2.0, 1.0), c + glm::dvec3(-30.0, 1.0, 2.0), false, false },
     { "inside, in a brick on the surface", c + glm::dvec3(20.0, 0.5, 0.5), c + glm::dvec3(-20.0, 3.0, 1.0), false,
@@ -326,10 +328,11 @@ TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
     FrameParams p;
     FrameStatistics st;
     ASSERT_EQ(prepareFrame(r, bricks, view, p, st), Status::Ok);
-    const BrickGrid grid = bricks.grid();
+    const FrontBlocks blocks = bricks.frontBlocks();
     std::vector<FrontRect> rects;
+    std::vector<uint32_t> bands;
     std::vector<float> front(size_t(r.width) * r.height, -1.0f);
-    ASSERT_TRUE(brickFrontsOf(p, grid, rects, front.data())) << k.name;
+    ASSERT_TRUE(brickFrontsOf(p, blocks, rects, bands, front.data())) << k.name;
     int rays = 0, raysMeeting = 0, skipping = 0;
     for (int y = 0; y < r.height; ++y)
       for (int x = 0; x < r.width; ++x)
@@ -341,16 +344,16 @@ TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
           continue;
         ++rays;
         Ray inBricks;
-        inBricks.origin = pr.ray.at(pr.span.t0) / float(grid.size);
-        inBricks.dir = pr.ray.dir / float(grid.size);
+        inBricks.origin = pr.ray.at(pr.span.t0) / float(kFrontBlock);
+        inBricks.dir = pr.ray.dir / float(kFrontBlock);
         CellWalk walk;
-        walk.begin(inBricks, Interval{ 0.0f, pr.span.t1 - pr.span.t0 }, grid.count);
+        walk.begin(inBricks, Interval{ 0.0f, pr.span.t1 - pr.span.t0 }, blocks.count);
         glm::ivec3 b;
         float u0, u1;
         while (walk.next(b, u0, u1))
         {
-          const BrickStatistics& bs = grid.bricks[grid.indexOf(b)];
-          if (!containsIso(bs.min, bs.max, float(r.isovalue)))
+          const BrickRange& range = blocks.ranges[blocks.indexOf(b)];
+          if (!containsIso(range.min, range.max, float(r.isovalue)))
             continue;
           ++raysMeeting;
           ASSERT_LE(f, pr.span.t0 + u0) << k.name << ", pixel " << x << ", " << y;
@@ -369,9 +372,11 @@ TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
 }
 
 // The fronts only shorten empty space: full frames are the same to the bit with them and
-// without, and predicted frames hit the same pixels at t within rounding (the walks' steps
-// are laid from where they start).
-TEST(Renderer, BrickFrontsChangeNoFullFrameAndPredictedOnesOnlyByRounding)
+// without, from fewer cells, and predicted frames hit the same pixels at t within a
+// hundredth of a voxel. (The walks' steps are laid from where they start, so their
+// brackets differ, and with them the final linear solve's error: 0.0035 voxel at most
+// here, where 3 bisections leave brackets of up to 0.42 voxel.)
+TEST(Renderer, BrickFrontsChangeNoFullFrameAndPredictedOnesWithinAHundredthOfAVoxel)
 {
   const SphereScene s;
   for (const bool predict : { false, true })
@@ -381,7 +386,8 @@ TEST(Renderer, BrickFrontsChangeNoFullFrameAndPredictedOnesOnlyByRounding)
     VolumeBricks b1, b2;
     View v1, v2;
     FrameStatistics st1, st2;
-    uint64_t samplesWith = 0, samplesWithout = 0, skippedWith = 0, skippedWithout = 0;
+    uint64_t samplesWith = 0, samplesWithout = 0, skippedWith = 0, skippedWithout = 0, cellsWith = 0, cellsWithout = 0;
+    float largest = 0.0f;
     for (int f = 0; f < 6; ++f)
     {
       FrameRequest r = s.request(3.0 * f, 128, f % 2 == 1);
@@ -397,20 +403,33 @@ TEST(Renderer, BrickFrontsChangeNoFullFrameAndPredictedOnesOnlyByRounding)
       {
         EXPECT_EQ(v1.rgba, v2.rgba) << "frame " << f;
         EXPECT_EQ(0, std::memcmp(v1.depth.data(), v2.depth.data(), v1.depth.size() * sizeof(float))) << f;
-        EXPECT_EQ(st1.cells, st2.cells) << "frame " << f;
+        // The cells of blocks that cannot hold the isovalue, in front of the first that
+        // may, are no longer read: the same hits from fewer cells.
+        EXPECT_LE(st1.cells, st2.cells) << "frame " << f;
+        cellsWith += st1.cells;
+        cellsWithout += st2.cells;
       }
       for (size_t i = 0; i < v1.depth.size(); ++i)
       {
         ASSERT_EQ(t1[i] >= 0.0f, t2[i] >= 0.0f) << "frame " << f << ", pixel " << i;
         if (t1[i] >= 0.0f)
-          ASSERT_NEAR(t1[i], t2[i], 1e-3f) << "frame " << f << ", pixel " << i;
+        {
+          ASSERT_NEAR(t1[i], t2[i], 1e-2f) << "frame " << f << ", pixel " << i;
+          largest = std::max(largest, std::fabs(t1[i] - t2[i]));
+        }
       }
     }
-    std::printf("[ figures  ] %s: bricks passed without a sample %llu with the fronts, %llu without\n",
-      predict ? "predicted" : "full", (unsigned long long)skippedWith, (unsigned long long)skippedWithout);
+    std::printf("[ figures  ] %s: bricks passed without a sample %llu with the fronts, %llu without; t differs by "
+                "%.2g voxel at most\n",
+      predict ? "predicted" : "full", (unsigned long long)skippedWith, (unsigned long long)skippedWithout, largest);
     EXPECT_LT(skippedWith, skippedWithout * 3 / 4);
     if (!predict)
+    {
+      std::printf("[ figures  ] full: cells read %llu with the fronts, %llu without\n",
+        (unsigned long long)cellsWith, (unsigned long long)cellsWithout);
       EXPECT_EQ(samplesWith, samplesWithout);
+      EXPECT_LT(cellsWith, cellsWithout);
+    }
   }
 }
 

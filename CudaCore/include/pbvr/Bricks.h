@@ -65,6 +65,27 @@ constexpr int kRegionBricks = 4;
 /// farther from every brick that may hold the isovalue.
 constexpr int kClearanceMax = 255;
 
+/// The side, in cells, of the blocks that the CPU backend draws its ray fronts from
+/// (brickFrontsOf): half a brick of the default size, so that a ray starts at the part of
+/// a brick that may hold the isovalue, not at the brick. Finer blocks would start the rays
+/// later still, but their drawing would cost more than the walk it saves.
+constexpr int kFrontBlock = 4;
+
+/// The value ranges of the blocks of kFrontBlock^3 cells, x fastest: block b covers the
+/// cells [b kFrontBlock, (b+1) kFrontBlock) of each axis and its range holds every voxel
+/// they read, as a brick's does (NaN where none is finite).
+struct FrontBlocks
+{
+  const BrickRange* ranges = nullptr;
+  glm::ivec3 count{ 0 }; ///< blocks per axis
+  glm::ivec3 cells{ 0 }; ///< cells per axis of the volume
+
+  int64_t indexOf(glm::ivec3 b) const
+  {
+    return int64_t(b.x) + int64_t(count.x) * (int64_t(b.y) + int64_t(count.y) * int64_t(b.z));
+  }
+};
+
 /// A read-only view of the brick grid, as the per-pixel code sees it (host or device).
 struct BrickGrid
 {

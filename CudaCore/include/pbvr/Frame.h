@@ -311,6 +311,16 @@ PBVR_HOSTDEV inline glm::ivec2 starDirection(int k)
   return { x, y };
 }
 
+/// The index steps of starDirection(0..7) on a screen `width` pixels wide: away from the
+/// screen's edges a neighbour is a fixed step from the pixel, with no bounds test.
+PBVR_HOSTDEV inline void starSteps(int64_t width, int64_t step[8])
+{
+  const int64_t w = width;
+  const int64_t s[8] = { 1, -1, w, -w, 1 + w, 1 - w, -1 + w, -1 - w };
+  for (int k = 0; k < 8; ++k)
+    step[k] = s[k];
+}
+
 /// Whether `test(i)` holds for the index i of a pixel at most `radius` pixels from (x, y)
 /// along its row, column or diagonals. A star, not a disc: 8 reads per pixel of radius,
 /// against a traversal's hundreds; what slips between its arms is verified by the
@@ -323,8 +333,9 @@ PBVR_HOSTDEV inline bool anyInStar(int width, int height, int x, int y, int radi
     // Away from the screen's edges (almost every pixel) each arm is a fixed index step
     // and needs no bounds test, and one radius's eight reads are taken together: a pixel
     // kept as a miss makes all 8 r reads, none of them succeeding.
-    const int64_t i = int64_t(y) * width + x, w = width;
-    const int64_t step[8] = { 1, -1, w, -w, 1 + w, 1 - w, -1 + w, -1 - w }; // starDirection(0..7)
+    const int64_t i = int64_t(y) * width + x;
+    int64_t step[8];
+    starSteps(width, step);
     for (int d = 1; d <= radius; ++d)
     {
       bool any = false;
@@ -438,17 +449,29 @@ PBVR_HOSTDEV inline int oppositeStar(int k)
 /// and column alone).
 PBVR_HOSTDEV inline Interval neighbourCells(const FrameParams& p, const float* t, int x, int y, float own)
 {
-  auto at = [&](int k) {
-    const glm::ivec2 q = glm::ivec2(x, y) + starDirection(k);
-    return q.x >= 0 && q.x < p.width && q.y >= 0 && q.y < p.height ? t[int64_t(q.y) * p.width + q.x] : kNoInfo;
-  };
+  // The eight neighbours are read once (a neighbour off the screen has no information).
+  float tn[8];
+  const int64_t i = int64_t(y) * p.width + x;
+  if (x > 0 && y > 0 && x < p.width - 1 && y < p.height - 1)
+  {
+    int64_t step[8];
+    starSteps(p.width, step);
+    for (int k = 0; k < 8; ++k)
+      tn[k] = t[i + step[k]];
+  }
+  else
+    for (int k = 0; k < 8; ++k)
+    {
+      const glm::ivec2 q = glm::ivec2(x, y) + starDirection(k);
+      tn[k] = q.x >= 0 && q.x < p.width && q.y >= 0 && q.y < p.height ? t[int64_t(q.y) * p.width + q.x] : kNoInfo;
+    }
   float nearest = kFar;
   for (int k = 0; k < 8; ++k)
   {
-    const float tq = at(k);
+    const float tq = tn[k];
     if (!(tq >= 0.0f && tq < own - kNeighbourNearerVoxels && tq < nearest))
       continue;
-    const float to = at(oppositeStar(k));
+    const float to = tn[oppositeStar(k)];
     if (!(to >= 0.0f && tq + to >= 2.0f * own - kNeighbourNearerVoxels))
       nearest = tq;
   }

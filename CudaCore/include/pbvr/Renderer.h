@@ -75,8 +75,8 @@ struct FrameStatistics
   CpuCode cpuCode = CpuCode::Baseline; ///< the CPU backend: the copy of its code that rendered the frame
 };
 
-/// A brick's part of FrameParams::brickFront: pixels [x0, x1] x [y0, y1] and the least t
-/// of any of its points along any ray.
+/// A block's part of FrameParams::brickFront (brickFrontsOf): pixels [x0, x1] x [y0, y1]
+/// and the least t of any of its points along any ray.
 struct FrontRect
 {
   int x0, y0, x1, y1;
@@ -94,6 +94,7 @@ struct View
   std::vector<uint8_t> quietTiles; ///< FrameParams::quietTiles (CPU backend)
   std::vector<float> brickFront;     ///< FrameParams::brickFront (CPU backend)
   std::vector<FrontRect> frontRects; ///< brickFrontsOf's scratch
+  std::vector<uint32_t> frontBands;  ///< brickFrontsOf's scratch
 };
 
 class Renderer
@@ -122,8 +123,8 @@ public:
   int threads() const { return threads_; }
   /// Tile edge in pixels (the unit of parallel work).
   int tileSize = 16;
-  /// Each frame starts its rays at the bricks that may hold the isovalue
-  /// (FrameParams::brickFront). Off, they start at the box: full traversal gives the same
+  /// Each frame starts its rays at the blocks of kFrontBlock^3 cells that may hold the
+  /// isovalue (FrameParams::brickFront). Off, they start at the box: full traversal gives the same
   /// frames to the bit, the sampled walks the same to rounding.
   bool brickFronts = true;
   CpuCode code() const { return code_; }
@@ -192,12 +193,18 @@ int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 box
 /// frame's (depthAlongRays): what decides Predictor::Adaptive. `now` must have a previous
 /// camera.
 float depthMotionVoxels(const FrameParams& now, glm::ivec3 dims);
-/// The pixels that can see the box [boxLo, boxHi]: the bounding rectangle of its corners'
-/// projections, widened by two pixels for rounding, into lo and hi (inclusive); lo > hi
-/// where the box is off screen. Leaves the whole screen when a corner is not in front of
-/// the camera.
+/// The pixels that can see the box [boxLo, boxHi], into lo and hi (inclusive): those whose
+/// centre lies in the bounding rectangle of its corners' projections widened by `margin`
+/// pixels (a ray that meets the box passes through a point of it, which projects inside
+/// the corners' hull onto its pixel's centre). lo > hi where the box is off screen. Leaves
+/// the whole screen when a corner is not in front of the camera.
 void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxLo, glm::vec3 boxHi, int width, int height,
-  glm::ivec2& lo, glm::ivec2& hi);
+  glm::ivec2& lo, glm::ivec2& hi, float margin = 2.0f);
+
+/// The margin, in pixels, of the brick fronts' rectangles (screenBoxOf): far above the
+/// rounding of a projection or of a pixel's ray (about 1e-4 pixel at 512²), far below a
+/// pixel, so that each rectangle covers only the pixels whose rays can meet its block.
+constexpr float kFrontMarginPixels = 0.05f;
 
 /// Nanoseconds per trilinear sample of `vol` on one thread, sampled the way the minimum
 /// work of a hit samples: around each of `hits` random points, a 2-sample bracket of 3
@@ -219,18 +226,19 @@ void reproject(const FrameParams& now, const float* in, float* out);
 /// of the same size.
 void quietTilesOf(const float* t, int width, int height, int radius, uint8_t* hitTiles, uint8_t* quiet);
 
-/// FrameParams::brickFront for `p`'s camera and the bricks of `grid` that may hold
-/// `p.isovalue`: `front` (width x height) gets, per pixel, the least t of the bricks whose
-/// rectangle covers it, kFar where none does. Each such brick covers its screenBoxOf
-/// rectangle at the least t of any of its points. A ray through a point of the brick
-/// passes through that point's pixel, so no ray meets such a brick before its pixel's
-/// front. Only bricks that a ray from the eye
-/// can enter from outside them are drawn: one entered from a brick that may hold the
-/// isovalue lies behind that brick's t. A brick with a corner behind (or almost on) the
-/// eye's plane covers the screen. Returns false, with `front` untouched, where the rays do
-/// not start at the eye (an unusual projection), and the frame is then rendered without.
-/// `rects` is scratch.
-bool brickFrontsOf(const FrameParams& p, const BrickGrid& grid, std::vector<FrontRect>& rects, float* front);
+/// FrameParams::brickFront for `p`'s camera and the blocks of `blocks` (kFrontBlock^3
+/// cells, finer than the bricks) that may hold `p.isovalue`: `front` (width x height) gets,
+/// per pixel, the least t of the blocks whose rectangle covers it, kFar where none does.
+/// Each such block covers its screenBoxOf rectangle (margin kFrontMarginPixels) at the
+/// least t of any of its points. A ray that meets the block does so at a point of it that
+/// projects onto the ray's pixel, so no ray meets such a block before its pixel's front.
+/// Only blocks that a ray from the eye can enter from outside them are drawn: one entered
+/// from a block that may hold the isovalue lies behind that block's t. A block with a
+/// corner behind (or almost on) the eye's plane covers the screen. Returns false, with
+/// `front` untouched, where the rays do not start at the eye (an unusual projection), and
+/// the frame is then rendered without. `rects` and `bands` are scratch.
+bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<FrontRect>& rects,
+  std::vector<uint32_t>& bands, float* front);
 
 /// Validation alone (also used by callers that want the message before rendering).
 Status validate(const FrameRequest& request);

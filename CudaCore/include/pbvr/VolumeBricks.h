@@ -31,6 +31,8 @@ public:
   void updateClearance(float iso);
 
   BrickGrid grid() const;
+  /// The ranges of the blocks of kFrontBlock^3 cells (built with the bricks).
+  FrontBlocks frontBlocks() const;
   /// Variances are in the data's units squared, times one power of two where the
   /// largest would not fit a float (data beyond ~1e19): only their ratios matter to kappa.
   const std::vector<BrickStatistics>& statistics() const { return stats_; }
@@ -42,7 +44,8 @@ public:
   const std::vector<uint8_t>& clearance() const { return clearance_; }
   size_t bytes() const
   {
-    return stats_.size() * sizeof(BrickStatistics) + regions_.size() * sizeof(BrickRange) + clearance_.size();
+    return stats_.size() * sizeof(BrickStatistics) + (regions_.size() + blocks_.size()) * sizeof(BrickRange) +
+      clearance_.size();
   }
   void clear();
 
@@ -51,10 +54,11 @@ private:
 
   std::vector<BrickStatistics> stats_;
   std::vector<BrickRange> regions_;
+  std::vector<BrickRange> blocks_; ///< frontBlocks()
   std::vector<uint8_t> clearance_;
   float clearanceIso_ = 0.0f;
   bool clearanceValid_ = false;
-  glm::ivec3 count_{ 0 }, cells_{ 0 }, regionCount_{ 0 };
+  glm::ivec3 count_{ 0 }, cells_{ 0 }, regionCount_{ 0 }, blockCount_{ 0 };
   int size_ = 0;
   float vMin_ = 0.0f, vMax_ = 0.0f, kappaMin_ = -1.0f, kappaMax_ = -1.0f;
   uint64_t version_ = 0;
