@@ -8,6 +8,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -270,51 +271,78 @@ bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<
     const BrickRange& r = blocks.ranges[blocks.indexOf(b)];
     return containsIso(r.min, r.max, iso);
   };
-  // Blocks that cover the whole screen (the eye's, or one with a corner behind its plane)
-  // are one t, the least of theirs, rather than rectangles.
-  float screenT = kFar;
-  rects.clear();
-  for (int z = 0; z < blocks.count.z; ++z)
-    for (int y = 0; y < blocks.count.y; ++y)
-      for (int x = 0; x < blocks.count.x; ++x)
-      {
-        const glm::ivec3 b(x, y, z);
-        if (!mayHold(b))
-          continue;
-        const glm::vec3 lo = glm::vec3(b * kFrontBlock), hi = glm::min(lo + float(kFrontBlock), cells);
-        const bool holdsEye = !cam.parallel && glm::all(glm::greaterThanEqual(eye, lo - margin)) &&
-          glm::all(glm::lessThanEqual(eye, hi + margin));
-        // A ray from the eye enters the block through a face turned to the eye (for
-        // parallel rays, to their direction). Where every such face's neighbour may hold
-        // the isovalue the ray was in that neighbour first, at a t no greater.
-        bool open = holdsEye;
-        for (int a = 0; a < 3 && !open; ++a)
-          for (int side = 0; side < 2 && !open; ++side)
+  // The blocks are visited in parallel, a slab of z at a time; each open one takes the next
+  // slot of `rects`, which keeps its size between frames (no allocation in a steady view).
+  // Where the slots run out the pass is repeated with as many as it needed.
+  std::atomic<size_t> used{ 0 };
+  auto visit = [&](size_t slots) {
+    used = 0;
+    tbb::parallel_for(tbb::blocked_range<int>(0, blocks.count.z), [&](const tbb::blocked_range<int>& zs) {
+      for (int z = zs.begin(); z != zs.end(); ++z)
+        for (int y = 0; y < blocks.count.y; ++y)
+          for (int x = 0; x < blocks.count.x; ++x)
           {
-            const bool turned = cam.parallel ? (side == 0 ? viewDir[a] >= 0.0f : viewDir[a] <= 0.0f)
-                                             : (side == 0 ? eye[a] <= lo[a] + margin[a] : eye[a] >= hi[a] - margin[a]);
-            glm::ivec3 nb = b;
-            nb[a] += side == 0 ? -1 : 1;
-            open = turned && (nb[a] < 0 || nb[a] >= blocks.count[a] || !mayHold(nb));
+            const glm::ivec3 b(x, y, z);
+            if (!mayHold(b))
+              continue;
+            const glm::vec3 lo = glm::vec3(b * kFrontBlock), hi = glm::min(lo + float(kFrontBlock), cells);
+            const bool holdsEye = !cam.parallel && glm::all(glm::greaterThanEqual(eye, lo - margin)) &&
+              glm::all(glm::lessThanEqual(eye, hi + margin));
+            // A ray from the eye enters the block through a face turned to the eye (for
+            // parallel rays, to their direction). Where every such face's neighbour may
+            // hold the isovalue the ray was in that neighbour first, at a t no greater.
+            bool open = holdsEye;
+            for (int a = 0; a < 3 && !open; ++a)
+              for (int side = 0; side < 2 && !open; ++side)
+              {
+                const bool turned = cam.parallel
+                  ? (side == 0 ? viewDir[a] >= 0.0f : viewDir[a] <= 0.0f)
+                  : (side == 0 ? eye[a] <= lo[a] + margin[a] : eye[a] >= hi[a] - margin[a]);
+                glm::ivec3 nb = b;
+                nb[a] += side == 0 ? -1 : 1;
+                open = turned && (nb[a] < 0 || nb[a] >= blocks.count[a] || !mayHold(nb));
+              }
+            if (!open)
+              continue;
+            // The least t: the eye's distance from the box, or along parallel rays the
+            // least depth of a corner; less a margin for the rays' rounding.
+            float t = glm::length(glm::max(glm::max(lo - eye, eye - hi), glm::vec3(0.0f)));
+            if (cam.parallel)
+              t = glm::dot(lo - eye, viewDir) +
+                glm::dot(glm::min((hi - lo) * viewDir, glm::vec3(0.0f)), glm::vec3(1.0f));
+            glm::ivec2 a(0), c(w - 1, h - 1);
+            if (!holdsEye)
+              screenBoxOf(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);
+            if (a.x > c.x || a.y > c.y)
+              continue; // off screen
+            const size_t k = used.fetch_add(1, std::memory_order_relaxed);
+            if (k < slots)
+              rects[k] = { a.x, a.y, c.x, c.y, std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f) };
           }
-        if (!open)
-          continue;
-        // The least t: the eye's distance from the box, or along parallel rays the least
-        // depth of a corner; less a margin for the rays' rounding.
-        float t = glm::length(glm::max(glm::max(lo - eye, eye - hi), glm::vec3(0.0f)));
-        if (cam.parallel)
-          t = glm::dot(lo - eye, viewDir) + glm::dot(glm::min((hi - lo) * viewDir, glm::vec3(0.0f)), glm::vec3(1.0f));
-        t = std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f);
-        glm::ivec2 a(0), c(w - 1, h - 1);
-        if (!holdsEye)
-          screenBoxOf(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);
-        if (a.x > c.x || a.y > c.y)
-          continue; // off screen
-        if (a == glm::ivec2(0) && c == glm::ivec2(w - 1, h - 1))
-          screenT = std::min(screenT, t);
-        else
-          rects.push_back({ a.x, a.y, c.x, c.y, t });
-      }
+    });
+    return used.load();
+  };
+  rects.resize(rects.capacity());
+  size_t n = visit(rects.size());
+  if (n > rects.size())
+  {
+    rects.resize(n);
+    n = visit(n);
+  }
+  // Blocks that cover the whole screen (the eye's, or one with a corner behind its plane)
+  // are one t, the least of theirs, rather than rectangles. (The slots' order varies from
+  // run to run; the least t over a pixel's rectangles does not.)
+  float screenT = kFar;
+  size_t kept = 0;
+  for (size_t k = 0; k < n; ++k)
+  {
+    const FrontRect& r = rects[k];
+    if (r.x0 == 0 && r.y0 == 0 && r.x1 == w - 1 && r.y1 == h - 1)
+      screenT = std::min(screenT, r.t);
+    else
+      rects[kept++] = r;
+  }
+  rects.resize(kept);
   // The rectangles listed by the bands of kBand rows they reach (a counting sort: `bands`
   // holds the bands' starts, then the lists), so that each band, drawn by one thread,
   // reads only its own.

@@ -33,7 +33,7 @@ float roundUp(double v)
 }
 
 // The least and greatest finite voxel of [lo, hi] (inclusive), compared in the native
-// type (a double would be exact too, but slower). `any` is false where none is finite.
+// type (exact, as a double would be, and faster). `any` is false where none is finite.
 struct VoxelRange
 {
   double min = 0.0, max = 0.0;
@@ -44,21 +44,29 @@ template <class V>
 VoxelRange voxelRange(const V& vol, glm::ivec3 lo, glm::ivec3 hi)
 {
   using T = typename V::Scalar;
-  T mn{}, mx{};
-  bool any = false;
+  // Started at the type's ends and compared without a branch per voxel (the loop runs over
+  // every voxel twice, for the bricks and for the fronts' blocks). A NaN compares false
+  // and never enters; the infinities are left out explicitly.
+  constexpr bool real = std::is_floating_point_v<T>;
+  const T top = real ? std::numeric_limits<T>::infinity() : std::numeric_limits<T>::max();
+  const T bottom = real ? -std::numeric_limits<T>::infinity() : std::numeric_limits<T>::lowest();
+  T mn = top, mx = bottom;
+  const int64_t sx = vol.strides.x;
   for (int k = lo.z; k <= hi.z; ++k)
     for (int j = lo.y; j <= hi.y; ++j)
-      for (int i = lo.x; i <= hi.x; ++i)
+    {
+      const T* row = vol.address({ lo.x, j, k });
+      for (int i = 0; i <= hi.x - lo.x; ++i)
       {
-        const T v = vol.native(i, j, k);
-        if constexpr (std::is_floating_point_v<T>)
-          if (!std::isfinite(v)) // NaN and +-Inf voxels never count as holding the isovalue
-            continue;
-        mn = !any || v < mn ? v : mn;
-        mx = !any || v > mx ? v : mx;
-        any = true;
+        const T v = row[i * sx];
+        if (real && !(v > bottom && v < top))
+          continue;
+        mn = v < mn ? v : mn;
+        mx = v > mx ? v : mx;
       }
-  return { double(mn), double(mx), any };
+    }
+  // An integer box always holds a voxel; a real one may hold none that is finite.
+  return { double(mn), double(mx), !real || mn <= mx };
 }
 
 // The range of [lo, hi] rounded outward to float; NaN, which contains no isovalue, where
