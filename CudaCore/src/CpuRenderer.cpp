@@ -488,7 +488,8 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   stats.reprojected = params.reproject;
   stats.bufferBytes = view.prediction.bytes() + view.rgba.size() + view.depth.size() * sizeof(float) +
     view.traversal.size() + view.reprojected.size() * sizeof(float) + view.quietTiles.size() +
-    view.brickFront.size() * sizeof(float) + view.frontRects.capacity() * sizeof(FrontRect) + view.frontBands.capacity() * sizeof(uint32_t) + bricks.bytes();
+    view.brickFront.size() * sizeof(float) + view.frontRects.capacity() * sizeof(FrontRect) +
+    view.frontBands.capacity() * sizeof(uint32_t) + bricks.bytes();
   return Status::Ok;
 }
 

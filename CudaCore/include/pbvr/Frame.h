@@ -156,8 +156,8 @@ struct FrameParams
   /// tile's pixels was predicted to hit. keepsMiss then needs no star test there.
   const uint8_t* quietTiles = nullptr;
   /// Optional (the CPU backend makes it, brickFrontsOf): per pixel, a t before which its
-  /// ray meets no brick that may hold the isovalue. The ray's span starts there, so the
-  /// empty space in front of the surface costs no walk a move.
+  /// ray meets no block of kFrontBlock^3 cells that may hold the isovalue. The ray's span
+  /// starts there, so the empty space in front of the surface costs no walk a move.
   const float* brickFront = nullptr;
   bool hasPreviousCamera = false;      ///< the last frame's camera, for Predictor::Reprojection
   bool reproject = false;              ///< this frame's prediction is reprojected (prepareFrame decides)

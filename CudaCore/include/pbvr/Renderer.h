@@ -124,8 +124,9 @@ public:
   /// Tile edge in pixels (the unit of parallel work).
   int tileSize = 16;
   /// Each frame starts its rays at the blocks of kFrontBlock^3 cells that may hold the
-  /// isovalue (FrameParams::brickFront). Off, they start at the box: full traversal gives the same
-  /// frames to the bit, the sampled walks the same to rounding.
+  /// isovalue (FrameParams::brickFront). Off, they start at the box: full traversal gives
+  /// the same frames to the bit, and the sampled walks, whose steps are then laid from
+  /// elsewhere, the same hits at t within their refinement's error.
   bool brickFronts = true;
   CpuCode code() const { return code_; }
   /// Renders with `code` from the next frame on; false (and no change) where it does not
