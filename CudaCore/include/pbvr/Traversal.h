@@ -355,6 +355,9 @@ struct SparseWalk
   float tStart = 0.0f;    ///< where the walk began: brick-walk parameter u = s (t - tStart)
   float tBrickEnd = 0.0f; ///< where the current brick is left, along s
   float dt = 1.0f;
+  /// A t the walk takes a sample at (a step that would pass it ends there), where it lies in a
+  /// brick that may hold the isovalue; none by default (begin). Walks away from the eye only.
+  float pivot = -kFar;
   Real f = Real(0);       ///< field minus iso at t, valid when hasSample
   bool hasSample = false, inBrick = false, done = true;
   CellWalk bricks;
@@ -371,6 +374,7 @@ struct SparseWalk
   {
     t = tStart = from;
     tEnd = to;
+    pivot = -kFar;
     s = direction;
     hasSample = inBrick = false;
     done = !(s * (tEnd - t) > 0.0f);
@@ -406,6 +410,11 @@ struct SparseWalk
       {
         tn = tBrickEnd;
         inBrick = false;
+      }
+      if (t < pivot && tn > pivot)
+      {
+        tn = pivot;
+        inBrick = true;
       }
       const Real fn = vol.sample(ray.at(tn)) - iso;
       ++n.samples;
@@ -517,17 +526,8 @@ PBVR_HOSTDEV TraversalResult certifiedLocalTraversal(const V& vol, const BrickGr
   Interval span, float tp, typename V::Real iso, int refineIterations, TraversalCounters& n)
 {
   SparseWalk<V> walk;
-  walk.begin(ray, grid, span.t0, tp, 1.0f);
-  const TraversalResult front = firstCrossing(walk, vol, grid, ray, iso, refineIterations, n);
-  if (front.hit)
-    return front;
-  // On past tp, reusing the sample the walk ended with there (a walk ends on its end
-  // point when that lies in a brick that may hold the surface).
-  const bool shared = walk.hasSample && walk.t == tp;
-  const typename V::Real fAtTp = walk.f;
-  walk.begin(ray, grid, tp, span.t1, 1.0f);
-  if (shared)
-    walk.startWith(fAtTp);
+  walk.begin(ray, grid, span.t0, span.t1, 1.0f);
+  walk.pivot = tp;
   return firstCrossing(walk, vol, grid, ray, iso, refineIterations, n);
 }
 
