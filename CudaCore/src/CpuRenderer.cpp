@@ -272,8 +272,9 @@ bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<
     return containsIso(r.min, r.max, iso);
   };
   // The blocks are visited in parallel, a slab of z at a time; each open one takes the next
-  // slot of `rects`, which keeps its size between frames (no allocation in a steady view).
-  // Where the slots run out the pass is repeated with as many as it needed.
+  // slot of `rects`, whose size is the slots and is kept between frames (no allocation or
+  // clearing in a steady view). Where the slots run out the pass is repeated with as many
+  // as it needed.
   std::atomic<size_t> used{ 0 };
   auto visit = [&](size_t slots) {
     used = 0;
@@ -322,7 +323,6 @@ bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<
     });
     return used.load();
   };
-  rects.resize(rects.capacity());
   size_t n = visit(rects.size());
   if (n > rects.size())
   {
@@ -342,24 +342,24 @@ bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<
     else
       rects[kept++] = r;
   }
-  rects.resize(kept);
   // The rectangles listed by the bands of kBand rows they reach (a counting sort: `bands`
   // holds the bands' starts, then the lists), so that each band, drawn by one thread,
   // reads only its own.
   constexpr int kBand = 8;
   const int nBands = (h + kBand - 1) / kBand;
   size_t entries = 0;
-  for (const FrontRect& r : rects)
-    entries += size_t(r.y1 / kBand - r.y0 / kBand + 1);
-  bands.assign(size_t(nBands) + 1 + entries, 0u);
+  for (size_t k = 0; k < kept; ++k)
+    entries += size_t(rects[k].y1 / kBand - rects[k].y0 / kBand + 1);
+  bands.resize(size_t(nBands) + 1 + entries);
   uint32_t* start = bands.data();
   uint32_t* list = start + nBands + 1;
-  for (const FrontRect& r : rects)
-    for (int band = r.y0 / kBand; band <= r.y1 / kBand; ++band)
+  std::fill(start, list, 0u); // the lists are written whole below
+  for (size_t k = 0; k < kept; ++k)
+    for (int band = rects[k].y0 / kBand; band <= rects[k].y1 / kBand; ++band)
       ++start[band + 1];
   for (int band = 0; band < nBands; ++band)
     start[band + 1] += start[band];
-  for (size_t k = 0; k < rects.size(); ++k)
+  for (size_t k = 0; k < kept; ++k)
     for (int band = rects[k].y0 / kBand; band <= rects[k].y1 / kBand; ++band)
       list[start[band]++] = uint32_t(k);
   // Each start has moved to its band's end, which is the next band's start.
