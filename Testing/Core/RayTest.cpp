@@ -1,6 +1,9 @@
 // Ray/box intersection: the slab test's special cases by construction, and random rays
 // against a brute-force answer (dense sampling of the ray with a point-in-box test).
 #include "pbvr/Ray.h"
+#include "pbvr/Renderer.h"
+
+#include "TestFields.h"
 
 #include <gtest/gtest.h>
 
@@ -194,6 +197,77 @@ TEST(Ray, RandomRaysMatchDenseSampling)
   std::printf("[ ray/box ] %d random rays (%d hit, %d zero direction components, %d on a face plane), "
               "max gap to sampled interval %.3g (sample spacing %.3g)\n",
     rays, hits, zeroComponents, onFace, maxDev, h);
+}
+
+
+// A pixel's ray is made from makeCamera's linear forms, not by unprojecting its centre:
+// it must still pass through the points of the near and far planes that project to the
+// pixel's centre (unprojected here in double), at its span's ends. Perspective and
+// parallel, a view off its axis (an asymmetric frustum), a sheared parallel view, and
+// data far from the origin with anisotropic spacing.
+TEST(Ray, PixelRaysPassThroughTheirPixelCentresOnTheNearAndFarPlanes)
+{
+  VolumeDesc vol;
+  vol.dims = { 40, 30, 20 };
+  vol.spacing = { 0.5f, 2.0f, 1.0f };
+  struct Case
+  {
+    const char* name;
+    bool parallel;
+    glm::dvec3 origin;
+    glm::dmat4 projection; // identity: lookAtRequest's own
+  };
+  glm::dmat4 shear(1.0);
+  shear[2][0] = 0.3; // x += 0.3 z: an oblique parallel projection
+  const Case cases[] = {
+    { "perspective", false, glm::dvec3(0.0), glm::dmat4(1.0) },
+    { "parallel", true, glm::dvec3(0.0), glm::dmat4(1.0) },
+    { "perspective far from the origin", false, glm::dvec3(1e7, -3e6, 2e5), glm::dmat4(1.0) },
+    { "off-axis frustum", false, glm::dvec3(0.0), glm::frustum(-0.02, 0.09, -0.05, 0.03, 0.1, 200.0) },
+    { "sheared parallel", true, glm::dvec3(0.0), glm::ortho(-30.0, 30.0, -25.0, 25.0, 1.0, 300.0) * shear },
+  };
+  for (const Case& k : cases)
+  {
+    const glm::dvec3 target = k.origin + 0.5 * glm::dvec3(vol.dims - 1) * glm::dvec3(vol.spacing);
+    FrameRequest r = test::lookAtRequest(vol, target + glm::dvec3(30.0, 20.0, 90.0), target, 37, 23, 0.0, k.parallel, k.origin);
+    if (k.projection != glm::dmat4(1.0))
+      r.worldToClip = k.projection * glm::lookAt(r.eyeWorld, target, glm::dvec3(0, 1, 0));
+    FrameParams p;
+    p.width = r.width;
+    p.height = r.height;
+    p.camera = cameraOf(r);
+    const glm::dmat4 clipToIndex = glm::inverse(r.worldToClip * r.indexToWorld);
+    double worst = 0.0;
+    for (int y = 0; y < p.height; y += 2)
+      for (int x = 0; x < p.width; x += 3)
+      {
+        const glm::dvec2 n((2.0 * x + 1.0) / p.width - 1.0, (2.0 * y + 1.0) / p.height - 1.0);
+        auto onPlane = [&](double z) {
+          const glm::dvec4 h = clipToIndex * glm::dvec4(n, z, 1.0);
+          return glm::dvec3(h) / h.w;
+        };
+        const glm::dvec3 pn = onPlane(-1.0), pf = onPlane(1.0);
+        const PixelRay pr = viewRay(p, x, y);
+        ASSERT_NEAR(glm::length(glm::dvec3(pr.ray.dir)), 1.0, 1e-6) << k.name;
+        ASSERT_FALSE(pr.span.empty()) << k.name;
+        const double scale = glm::length(pf - pn);
+        const glm::dvec3 o(pr.ray.origin), d(pr.ray.dir);
+        // The ray is the line through both points (its distance from pn, at pf's end)...
+        const double offLine = glm::length(glm::cross(pn - o, d)) / scale;
+        // ...and its span starts at pn, or at its origin (t = 0) where pn lies behind that:
+        // a parallel ray starts on the plane through the eye square to it, which with
+        // anisotropic spacing or a sheared view is not the near plane's.
+        const double errNear = pr.span.t0 > 0.0f ? glm::length(glm::dvec3(pr.ray.at(pr.span.t0)) - pn) / scale
+                                                 : std::max(0.0, glm::dot(pn - o, d)) / scale;
+        const double errFar = glm::length(glm::dvec3(pr.ray.at(pr.span.t1)) - pf) / scale;
+        worst = std::max({ worst, offLine, errNear, errFar });
+        EXPECT_LT(offLine, 1e-5) << k.name << " pixel " << x << "," << y;
+        EXPECT_LT(errNear, 1e-5) << k.name << " pixel " << x << "," << y;
+        EXPECT_LT(errFar, 1e-5) << k.name << " pixel " << x << "," << y;
+        EXPECT_EQ(pr.span.t0 == 0.0f, k.parallel && glm::dot(pn - o, d) <= 1e-5 * scale) << k.name;
+      }
+    std::printf("[ rays ] %s: the span's ends within %.2g of the depth range from the planes' points\n", k.name, worst);
+  }
 }
 
 } // namespace

@@ -99,6 +99,14 @@ struct Camera
   bool parallel = false;
   glm::mat3 indexToWorldDir{ 1.0f }; ///< linear part of index -> world, for view vectors
   glm::mat3 normalToWorld{ 1.0f };   ///< maps a physical-unit gradient to a world normal
+  /// The primary rays as linear functions of a pixel centre's normalised device
+  /// coordinates (u, v), formed in double by makeCamera: with perspective, the direction
+  /// from the eye toward the far plane's point at (u, v) is along rayBase + u rayU + v rayV;
+  /// with parallel projection that is the ray's origin (on the plane through the eye
+  /// across the rays) and every ray's direction is rayDir.
+  glm::vec3 rayBase{ 0.0f, 0.0f, 1.0f }, rayU{ 1.0f, 0.0f, 0.0f }, rayV{ 0.0f, 1.0f, 0.0f }, rayDir{ 0.0f, 0.0f, 1.0f };
+  /// The near and far clipping planes: point p lies on one where dot(xyz, p) + w = 0.
+  glm::vec4 nearPlane{ 0.0f, 0.0f, 1.0f, 1.0f }, farPlane{ 0.0f, 0.0f, 1.0f, -1.0f };
 };
 
 /// Builds the index-space camera. All products and the inverse are formed in double
@@ -119,19 +127,65 @@ inline Camera makeCamera(const glm::dmat4& indexToWorld, const glm::dmat4& world
   // so a world normal is L^-T diag(spacing) g.
   const glm::dmat3 S(glm::dvec3(spacing.x, 0, 0), glm::dvec3(0, spacing.y, 0), glm::dvec3(0, 0, spacing.z));
   c.normalToWorld = glm::mat3(glm::transpose(glm::inverse(L)) * S);
+  // The rays: each a few multiply-adds a pixel instead of two unprojections, each with
+  // its divisions (viewRay). A projective map is linear before its division by w.
+  const glm::dmat4 clipToIndex = glm::inverse(indexToClip);
+  const glm::dvec3 e(c.eye);
+  auto homogeneous = [&](double u, double v, double z) { return clipToIndex * glm::dvec4(u, v, z, 1.0); };
+  auto point = [&](double u, double v, double z) {
+    const glm::dvec4 h = homogeneous(u, v, z);
+    return glm::dvec3(h) / h.w;
+  };
+  // Clip-space z = -w on the near plane and z = w on the far one: rows 3 +- 2 of the map.
+  const glm::dmat4 m = glm::transpose(indexToClip); // its columns are indexToClip's rows
+  const glm::dvec4 nearPlane = m[3] + m[2], farPlane = m[3] - m[2];
+  glm::dvec3 base, du, dv;
+  if (parallel)
+  {
+    // An affine map: the near plane's point is linear in (u, v), and so is its foot on the
+    // plane through the eye square to the rays (their t is the depth along them there,
+    // as depthAlongRays and the brick fronts take it).
+    const glm::dvec3 d = glm::normalize(point(0, 0, 1) - point(0, 0, -1));
+    auto across = [&](glm::dvec3 q) { return q - glm::dot(q, d) * d; };
+    const glm::dvec3 p0 = point(0, 0, -1);
+    base = p0 + glm::dot(e - p0, d) * d;
+    du = across(point(1, 0, -1) - p0);
+    dv = across(point(0, 1, -1) - p0);
+    c.rayDir = glm::vec3(d);
+  }
+  else
+  {
+    // The far plane's point minus the eye, times its w (same sign over the screen): linear.
+    auto towardFar = [&](double u, double v) {
+      const glm::dvec4 h = homogeneous(u, v, 1);
+      return (glm::dvec3(h) - e * h.w) * (homogeneous(0, 0, 1).w < 0.0 ? -1.0 : 1.0);
+    };
+    const double scale = 1.0 / glm::length(towardFar(0, 0)); // keeps float's range: only the direction counts
+    base = towardFar(0, 0) * scale;
+    du = (towardFar(1, 0) - towardFar(0, 0)) * scale;
+    dv = (towardFar(0, 1) - towardFar(0, 0)) * scale;
+  }
+  c.rayBase = glm::vec3(base);
+  c.rayU = glm::vec3(du);
+  c.rayV = glm::vec3(dv);
+  auto plane = [](glm::dvec4 q) { return glm::vec4(q / glm::length(glm::dvec3(q))); };
+  c.nearPlane = plane(nearPlane);
+  c.farPlane = plane(farPlane);
   return c;
 }
 
 /// The rolling refresh's phase of pixel (x, y) for alpha phases: a fixed hash, so each
 /// pixel is fully traversed once every alpha predicted frames and the pixels of one
-/// phase are scattered over the image rather than in bands.
+/// phase are scattered over the image rather than in bands. The hash is taken to
+/// [0, alpha) by its high bits (h alpha / 2^32), the best mixed, with no division: a
+/// remainder cost every pixel an integer division in its chain.
 PBVR_HOSTDEV inline int refreshPhaseOf(int x, int y, int alpha)
 {
   uint32_t h = uint32_t(x) * 0x9E3779B1u ^ uint32_t(y) * 0x85EBCA77u;
   h ^= h >> 15;
   h *= 0x2C1B3C6Du;
   h ^= h >> 12;
-  return int(h % uint32_t(alpha));
+  return int((uint64_t(h) * uint32_t(alpha)) >> 32);
 }
 
 struct FrameParams
@@ -207,7 +261,8 @@ PBVR_HOSTDEV inline glm::vec2 clipToPixel(glm::vec4 c, int width, int height)
 /// The centre of pixel (x, y) in normalised device coordinates.
 PBVR_HOSTDEV inline glm::vec2 pixelCentreNdc(const FrameParams& p, int x, int y)
 {
-  return { 2.0f * (float(x) + 0.5f) / float(p.width) - 1.0f, 2.0f * (float(y) + 0.5f) / float(p.height) - 1.0f };
+  // (2x + 1 - w) / w: exact up to the one division, and 0 at the centre of an odd width.
+  return { float(2 * x + 1 - p.width) / float(p.width), float(2 * y + 1 - p.height) / float(p.height) };
 }
 
 /// The primary ray of pixel (x, y), with the part of it between the near plane (or the
@@ -216,15 +271,18 @@ PBVR_HOSTDEV inline glm::vec2 pixelCentreNdc(const FrameParams& p, int x, int y)
 PBVR_HOSTDEV inline PixelRay viewRay(const FrameParams& p, int x, int y)
 {
   const glm::vec2 n = pixelCentreNdc(p, x, y);
-  const glm::vec3 pn = unproject(p.camera.clipToIndex, n.x, n.y, -1.0f);
-  const glm::vec3 pf = unproject(p.camera.clipToIndex, n.x, n.y, 1.0f);
+  const Camera& c = p.camera;
+  const glm::vec3 q = c.rayBase + n.x * c.rayU + n.y * c.rayV;
   PixelRay r;
-  r.ray.dir = glm::normalize(pf - pn);
   // Rays start at the eye (or the camera plane for parallel projection), not at the
   // near plane, so a pixel's t does not jump when the clipping range is reset.
-  const glm::vec3& e = p.camera.eye;
-  r.ray.origin = p.camera.parallel ? pn + glm::dot(e - pn, r.ray.dir) * r.ray.dir : e;
-  r.span = { maxf(glm::dot(pn - r.ray.origin, r.ray.dir), 0.0f), glm::dot(pf - r.ray.origin, r.ray.dir) };
+  r.ray.dir = c.parallel ? c.rayDir : glm::normalize(q);
+  r.ray.origin = c.parallel ? q : c.eye;
+  auto toPlane = [&](glm::vec4 plane) {
+    const glm::vec3 normal(plane);
+    return -(glm::dot(normal, r.ray.origin) + plane.w) / glm::dot(normal, r.ray.dir);
+  };
+  r.span = { maxf(toPlane(c.nearPlane), 0.0f), toPlane(c.farPlane) };
   return r;
 }
 
@@ -481,9 +539,11 @@ PBVR_HOSTDEV inline Interval neighbourCells(const FrameParams& p, const float* t
   return { nearest - step, nearest + step };
 }
 
-/// Algorithm 1 for pixel (x, y).
+/// Algorithm 1 for pixel (x, y). Inlined into its caller's loop: returned from a call, the
+/// result went through memory in pieces and was read back whole, which the CPU cannot
+/// forward from its stores (a stall every pixel).
 template <class V>
-PBVR_HOSTDEV PixelResult renderPixel(
+PBVR_FORCEINLINE PBVR_HOSTDEV PixelResult renderPixel(
   const V& vol, const BrickGrid& grid, const FrameParams& p, const FrameBuffers& out, int x, int y)
 {
   using Real = typename V::Real;

@@ -178,7 +178,14 @@ struct VolumeView
   /// differences of O(h^2) (6 samples) or O(h^4) (12 samples), h = one voxel (Appendix A.2).
   PBVR_HOSTDEV glm::vec<3, Real> gradient(glm::vec3 p, int order) const
   {
-    const int r = order == 4 ? 2 : 1; // the farthest sample from p, in voxels
+    return order == 4 ? gradientOf<4>(p) : gradientOf<2>(p);
+  }
+
+  /// gradient of a constant order (its choices then made at compile time).
+  template <int order>
+  PBVR_HOSTDEV glm::vec<3, Real> gradientOf(glm::vec3 p) const
+  {
+    constexpr int r = order == 4 ? 2 : 1; // the farthest sample from p, in voxels
     // Away from the faces, where no sample is clamped, the samples p +- k e lie in the cells
     // c +- k e of p's cell c, at p's own fraction f. The interpolant is linear in the corner
     // values, so each axis' difference of samples is one interpolation of the corners'
@@ -188,30 +195,17 @@ struct VolumeView
     {
       const glm::ivec3 c(int(p.x), int(p.y), int(p.z));
       const glm::vec3 f = p - glm::vec3(c);
-      // The difference of the cells k voxels ahead and behind along axis a, corner by
-      // corner (exact for 8- and 16-bit data, whose values float holds exactly).
-      auto cornerDifference = [&](int a, int k, Real d[8]) {
-        glm::ivec3 e(0);
-        e[a] = k;
-        Real ahead[8], behind[8];
-        cellCorners(c + e, ahead);
-        cellCorners(c - e, behind);
-        for (int i = 0; i < 8; ++i)
-          d[i] = ahead[i] - behind[i];
-      };
-      glm::vec<3, Real> g;
-      for (int a = 0; a < 3; ++a)
-      {
-        Real d1[8], d2[8];
-        cornerDifference(a, 1, d1);
-        Real far = Real(0);
-        if (order == 4)
-        {
-          cornerDifference(a, 2, d2);
-          far = trilinear(d2, f);
-        }
-        g[a] = centralDifference(trilinear(d1, f), far, order) / Real(spacing[a]);
-      }
+      // The cell's own corners are read once for all three axes; along axis a a corner's
+      // neighbour 1 voxel ahead or behind is either another of its corners or a voxel
+      // beyond the cell (32 reads for order 2 instead of 48). The differences are of the
+      // same voxels, so the gradient is the same to the bit.
+      Real own[8];
+      cellCorners(c, own);
+      const T* base = address(c);
+      const int64_t corner[8] = { 0, strides.x, strides.y, strides.x + strides.y, strides.z, strides.x + strides.z,
+        strides.y + strides.z, strides.x + strides.y + strides.z };
+      const glm::vec<3, Real> g(axisDifference<0>(base, corner, own, f, order),
+        axisDifference<1>(base, corner, own, f, order), axisDifference<2>(base, corner, own, f, order));
       return g;
     }
     glm::vec<3, Real> g;
@@ -223,6 +217,27 @@ struct VolumeView
       g[a] = centralDifference(sample(p + e) - sample(p - e), d2, order) / Real(spacing[a]);
     }
     return g;
+  }
+
+  /// gradient's difference along axis A at cell-local point f, from the cell's corners
+  /// `own` at `base` and their offsets `corner` (A a constant, so that the choice by
+  /// corner is made at compile time).
+  template <int A>
+  PBVR_FORCEINLINE PBVR_HOSTDEV Real axisDifference(
+    const T* base, const int64_t corner[8], const Real own[8], glm::vec3 f, int order) const
+  {
+    constexpr int bit = 1 << A; // cellCorners' index: bit 0 x, bit 1 y, bit 2 z
+    const int64_t sa = strides[A];
+    Real d1[8], d2[8];
+    for (int i = 0; i < 8; ++i)
+    {
+      const T* q = base + corner[i];
+      d1[i] = (i & bit) ? Real(q[sa]) - own[i ^ bit] : own[i | bit] - Real(q[-sa]);
+      if (order == 4)
+        d2[i] = Real(q[2 * sa]) - Real(q[-2 * sa]);
+    }
+    const Real far = order == 4 ? trilinear(d2, f) : Real(0);
+    return centralDifference(trilinear(d1, f), far, order) / Real(spacing[A]);
   }
 
   /// The central difference of A.2 from the differences of the samples one voxel (d1)
