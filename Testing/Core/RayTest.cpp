@@ -199,7 +199,6 @@ TEST(Ray, RandomRaysMatchDenseSampling)
     rays, hits, zeroComponents, onFace, maxDev, h);
 }
 
-
 // A pixel's ray is made from makeCamera's linear forms, not by unprojecting its centre:
 // it must still pass through the points of the near and far planes that project to the
 // pixel's centre (unprojected here in double), at its span's ends. Perspective and
@@ -252,7 +251,7 @@ TEST(Ray, PixelRaysPassThroughTheirPixelCentresOnTheNearAndFarPlanes)
         ASSERT_FALSE(pr.span.empty()) << k.name;
         const double scale = glm::length(pf - pn);
         const glm::dvec3 o(pr.ray.origin), d(pr.ray.dir);
-        // The ray is the line through both points (its distance from pn, at pf's end)...
+        // The ray's line passes pn (pf is checked at the span's end below)...
         const double offLine = glm::length(glm::cross(pn - o, d)) / scale;
         // ...and its span starts at pn, or at its origin (t = 0) where pn lies behind that:
         // a parallel ray starts on the plane through the eye square to it, which with
