@@ -138,21 +138,30 @@ struct VolumeView
     return data + (int64_t(c.x) * strides.x + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z);
   }
 
+  /// Where a cell's 8 corners lie from its first, in cellCorners' order (bit 0 x, bit 1 y,
+  /// bit 2 z): one base offset and three steps instead of eight three-term offsets, since
+  /// this runs for every cell and every sample.
+  PBVR_FORCEINLINE PBVR_HOSTDEV void cornerOffsets(int64_t o[8]) const
+  {
+    const int64_t dx = cornerSteps.x, dy = cornerSteps.y, dz = cornerSteps.z;
+    o[0] = 0;
+    o[1] = dx;
+    o[2] = dy;
+    o[3] = dx + dy;
+    o[4] = dz;
+    o[5] = dx + dz;
+    o[6] = dy + dz;
+    o[7] = dx + dy + dz;
+  }
+
   /// The 8 corner values of cell c, a cell of the volume (0 <= c < cellCount()).
   PBVR_FORCEINLINE PBVR_HOSTDEV void cellCorners(glm::ivec3 c, Real v[8]) const
   {
-    // One base offset and three steps instead of eight three-term offsets: this runs for
-    // every cell and every sample.
     const T* p = address(c);
-    const int64_t dx = cornerSteps.x, dy = cornerSteps.y, dz = cornerSteps.z;
-    v[0] = Real(p[0]);
-    v[1] = Real(p[dx]);
-    v[2] = Real(p[dy]);
-    v[3] = Real(p[dx + dy]);
-    v[4] = Real(p[dz]);
-    v[5] = Real(p[dx + dz]);
-    v[6] = Real(p[dy + dz]);
-    v[7] = Real(p[dx + dy + dz]);
+    int64_t o[8];
+    cornerOffsets(o);
+    for (int i = 0; i < 8; ++i)
+      v[i] = Real(p[o[i]]);
   }
 
   /// The cell that contains index-space point p, clamped into the volume.
@@ -199,11 +208,12 @@ struct VolumeView
       // neighbour 1 voxel ahead or behind is either another of its corners or a voxel
       // beyond the cell (32 reads for order 2 instead of 48). The differences are of the
       // same voxels, so the gradient is the same to the bit.
-      Real own[8];
-      cellCorners(c, own);
       const T* base = address(c);
-      const int64_t corner[8] = { 0, strides.x, strides.y, strides.x + strides.y, strides.z, strides.x + strides.z,
-        strides.y + strides.z, strides.x + strides.y + strides.z };
+      int64_t corner[8];
+      cornerOffsets(corner);
+      Real own[8];
+      for (int i = 0; i < 8; ++i)
+        own[i] = Real(base[corner[i]]);
       const glm::vec<3, Real> g(axisDifference<0>(base, corner, own, f, order),
         axisDifference<1>(base, corner, own, f, order), axisDifference<2>(base, corner, own, f, order));
       return g;
@@ -227,7 +237,7 @@ struct VolumeView
     const T* base, const int64_t corner[8], const Real own[8], glm::vec3 f, int order) const
   {
     constexpr int bit = 1 << A; // cellCorners' index: bit 0 x, bit 1 y, bit 2 z
-    const int64_t sa = strides[A];
+    const int64_t sa = cornerSteps[A]; // the stride: inside the faces no axis has one voxel
     Real d1[8], d2[8];
     for (int i = 0; i < 8; ++i)
     {
