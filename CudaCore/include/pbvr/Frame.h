@@ -109,6 +109,15 @@ struct Camera
   glm::vec4 nearPlane{ 0.0f, 0.0f, 1.0f, 1.0f }, farPlane{ 0.0f, 0.0f, 1.0f, -1.0f };
 };
 
+/// The index-space point at normalised device coordinates (x, y, z), in float for the
+/// pixels or in double for makeCamera.
+template <class T>
+PBVR_HOSTDEV inline glm::vec<3, T> unproject(const glm::mat<4, 4, T>& clipToIndex, T ndcX, T ndcY, T ndcZ)
+{
+  const glm::vec<4, T> h = clipToIndex * glm::vec<4, T>(ndcX, ndcY, ndcZ, T(1));
+  return glm::vec<3, T>(h) / h.w;
+}
+
 /// Builds the index-space camera. All products and the inverse are formed in double
 /// before rounding to float: index space stays near the origin however far the data
 /// lies from the world origin, so float rays keep their precision.
@@ -132,10 +141,7 @@ inline Camera makeCamera(const glm::dmat4& indexToWorld, const glm::dmat4& world
   const glm::dmat4 clipToIndex = glm::inverse(indexToClip);
   const glm::dvec3 e(c.eye);
   auto homogeneous = [&](double u, double v, double z) { return clipToIndex * glm::dvec4(u, v, z, 1.0); };
-  auto point = [&](double u, double v, double z) {
-    const glm::dvec4 h = homogeneous(u, v, z);
-    return glm::dvec3(h) / h.w;
-  };
+  auto point = [&](double u, double v, double z) { return unproject(clipToIndex, u, v, z); };
   // Clip-space z = -w on the near plane and z = w on the far one: rows 3 +- 2 of the map.
   const glm::dmat4 m = glm::transpose(indexToClip); // its columns are indexToClip's rows
   const glm::dvec4 nearPlane = m[3] + m[2], farPlane = m[3] - m[2];
@@ -244,12 +250,6 @@ struct PixelRay
   Ray ray;
   Interval span;
 };
-
-PBVR_HOSTDEV inline glm::vec3 unproject(const glm::mat4& clipToIndex, float ndcX, float ndcY, float ndcZ)
-{
-  const glm::vec4 h = clipToIndex * glm::vec4(ndcX, ndcY, ndcZ, 1.0f);
-  return glm::vec3(h) / h.w;
-}
 
 /// Where clip-space point c lands on a width x height screen, in pixel units: pixel x
 /// covers [x, x + 1) (the inverse of makePixelRay's pixel centre x + 0.5).
