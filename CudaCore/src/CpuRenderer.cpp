@@ -137,12 +137,11 @@ int screenMotionPixels(const glm::mat4& from, const glm::mat4& to, glm::vec3 box
 float depthMotionVoxels(const FrameParams& now, glm::ivec3 dims)
 {
   const FrameParams then = lastFrameParams(now);
-  const glm::vec3 viewNow = viewDirection(now), viewThen = viewDirection(then);
   float most = 0.0f;
   for (int i = 0; i < 27; ++i)
   {
     const glm::vec3 p = boxPoint(i, glm::vec3(dims - 1));
-    most = std::max(most, std::fabs(depthAlongRays(now.camera, viewNow, p) - depthAlongRays(then.camera, viewThen, p)));
+    most = std::max(most, std::fabs(depthAlongRays(now.camera, p) - depthAlongRays(then.camera, p)));
   }
   return most;
 }
@@ -187,7 +186,6 @@ void reproject(const FrameParams& now, const float* in, float* out)
   const int w = now.width, h = now.height;
   const size_t n = size_t(w) * size_t(h);
   const FrameParams then = lastFrameParams(now);
-  const glm::vec3 viewDir = viewDirection(now);
   // Pass 1 scatters the hits, keeping the nearest that lands on each pixel.
   auto* bits = reinterpret_cast<uint32_t*>(out);
   std::fill(bits, bits + n, kReprojectionUnwritten);
@@ -197,7 +195,7 @@ void reproject(const FrameParams& now, const float* in, float* out)
       {
         size_t slot;
         uint32_t want;
-        if (!reprojectHit(now, then, viewDir, x, y, in[size_t(y) * w + x], slot, want))
+        if (!reprojectHit(now, then, x, y, in[size_t(y) * w + x], slot, want))
           continue;
         uint32_t have = __atomic_load_n(bits + slot, __ATOMIC_RELAXED);
         while (want < have)
@@ -252,7 +250,7 @@ bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<
 {
   const int w = p.width, h = p.height;
   const Camera& cam = p.camera;
-  const glm::vec3 eye = cam.eye, viewDir = viewDirection(p);
+  const glm::vec3 eye = cam.eye;
   // A perspective pixel's ray starts at the eye; the fronts need it to be the line that
   // projects to the pixel's centre, which holds where that line passes the eye.
   if (!cam.parallel)
@@ -297,7 +295,7 @@ bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<
               for (int side = 0; side < 2 && !open; ++side)
               {
                 const bool turned = cam.parallel
-                  ? (side == 0 ? viewDir[a] >= 0.0f : viewDir[a] <= 0.0f)
+                  ? (side == 0 ? cam.rayDir[a] >= 0.0f : cam.rayDir[a] <= 0.0f)
                   : (side == 0 ? eye[a] <= lo[a] + margin[a] : eye[a] >= hi[a] - margin[a]);
                 glm::ivec3 nb = b;
                 nb[a] += side == 0 ? -1 : 1;
@@ -306,11 +304,11 @@ bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<
             if (!open)
               continue;
             // The least t: the eye's distance from the box, or along parallel rays the
-            // least depth of a corner; less a margin for the rays' rounding.
+            // least depth of a corner (depthAlongRays); less a margin for the rays' rounding.
             float t = glm::length(glm::max(glm::max(lo - eye, eye - hi), glm::vec3(0.0f)));
             if (cam.parallel)
-              t = glm::dot(lo - eye, viewDir) +
-                glm::dot(glm::min((hi - lo) * viewDir, glm::vec3(0.0f)), glm::vec3(1.0f));
+              t = glm::dot(lo - eye, cam.depthAxis) +
+                glm::dot(glm::min((hi - lo) * cam.depthAxis, glm::vec3(0.0f)), glm::vec3(1.0f));
             glm::ivec2 a(0), c(w - 1, h - 1);
             if (!holdsEye)
               screenBoxOf(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);

@@ -89,8 +89,7 @@ __global__ void renderKernel(VolumeView<T> vol, BrickGrid grid, FrameParams para
 
 // Predictor::Reprojection, pass 1: each hit of the last frame lands on a pixel of this
 // one (reprojectHit, as on the CPU); the nearest wins by an atomic minimum of the bits.
-__global__ void reprojectScatterKernel(FrameParams now, FrameParams then, glm::vec3 viewDir,
-  const float* in, unsigned int* out)
+__global__ void reprojectScatterKernel(FrameParams now, FrameParams then, const float* in, unsigned int* out)
 {
   const int x = int(blockIdx.x * blockDim.x + threadIdx.x);
   const int y = int(blockIdx.y * blockDim.y + threadIdx.y);
@@ -98,7 +97,7 @@ __global__ void reprojectScatterKernel(FrameParams now, FrameParams then, glm::v
     return;
   size_t slot;
   uint32_t bits;
-  if (reprojectHit(now, then, viewDir, x, y, in[size_t(y) * size_t(now.width) + size_t(x)], slot, bits))
+  if (reprojectHit(now, then, x, y, in[size_t(y) * size_t(now.width) + size_t(x)], slot, bits))
     atomicMin(out + slot, bits);
 }
 
@@ -456,7 +455,7 @@ struct CudaRenderer::Impl
         !check(cudaMemsetAsync(dv.reprojected.ptr, 0xFF, n * sizeof(float), stream), "cudaMemset")) // unwritten
         return check.status;
       reprojectScatterKernel<<<blocks, threads, 0, stream>>>(params, lastFrameParams(params),
-        viewDirection(params), out.predictionIn, dv.reprojected.as<unsigned int>());
+        out.predictionIn, dv.reprojected.as<unsigned int>());
       reprojectFillKernel<<<unsigned((n + 255) / 256), 256, 0, stream>>>(
         n, out.predictionIn, dv.reprojected.as<float>());
       out.predictionIn = dv.reprojected.as<float>();

@@ -75,7 +75,11 @@ RefRay refRay(const FrameRequest& r, glm::ivec3 dims, int x, int y)
   RefRay q;
   q.d = glm::normalize(pf - pn);
   const glm::dvec3 eye = glm::dvec3(glm::inverse(r.indexToWorld) * glm::dvec4(r.eyeWorld, 1.0));
-  q.o = r.parallel ? pn + glm::dot(eye - pn, q.d) * q.d : eye;
+  // A parallel ray starts on the camera plane: through the eye, parallel to the near plane
+  // (whose normal is clip row w + z).
+  const glm::dmat4 rows = glm::transpose(r.worldToClip * r.indexToWorld);
+  const glm::dvec3 nearNormal(rows[3] + rows[2]);
+  q.o = r.parallel ? pn - glm::dot(pn - eye, nearNormal) / glm::dot(q.d, nearNormal) * q.d : eye;
   q.t0 = std::max(0.0, glm::dot(pn - q.o, q.d));
   q.t1 = glm::dot(pf - q.o, q.d);
   for (int a = 0; a < 3; ++a)
@@ -1014,6 +1018,59 @@ TEST(Extremes, CameraInsideTheVolumeAndOnTheBoxFace)
       EXPECT_LE(k.disagree, k.expectedHits / 50) << c.what << " frame " << f;
       EXPECT_LT(k.maxErr, fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 0.08) << c.what;
     }
+  }
+}
+
+TEST(Extremes, ObliqueParallelViewFromInsideTheBoxStartsEveryRayAtTheNearPlane)
+{
+  // A parallel view sheared 45 degrees (x += z in view space), the eye inside the box 4
+  // voxels in front of the sphere, the near plane 0.1 from it. The plane through the eye
+  // square to the rays is then 45 degrees from the near plane, and for about half of the
+  // pixels the sphere's near cap lies behind it. Expected, against the analytic sphere
+  // seen from the near plane: <= 2 % of the hits disagree, and each hit point (from the
+  // window depth, which no convention for t enters) lies within 0.08 voxel of the
+  // sphere's first point on its pixel's ray in full frames, within the refined bracket
+  // in predicted ones.
+  const SphereScene s;
+  glm::dmat4 shear(1.0);
+  shear[2][0] = 1.0;
+  CpuRenderer cpu;
+  VolumeBricks bricks;
+  View view;
+  for (int f = 0; f < 4; ++f)
+  {
+    const glm::dvec3 eye = s.centre + 18.0 * glm::normalize(glm::dvec3(-1.0, -0.8 + 0.05 * f, -0.9));
+    FrameRequest r = test::lookAtRequest(s.vol, eye, s.centre, 48, 48, s.radius, true);
+    r.worldToClip = glm::ortho(-16.0, 16.0, -16.0, 16.0, 0.1, 100.0) * shear * glm::lookAt(eye, s.centre, glm::dvec3(0, 1, 0));
+    const Frame fr = renderWith(cpu, bricks, view, r);
+    ASSERT_EQ(fr.status, Status::Ok);
+    EXPECT_EQ(frameViolations(fr), 0);
+    const SphereCheck k = checkSphere(r, fr, s.dims, s.centre, s.radius);
+    const glm::dmat4 toIndex = glm::inverse(r.worldToClip * r.indexToWorld);
+    double maxPointErr = 0.0;
+    for (int y = 0; y < r.height; ++y)
+      for (int x = 0; x < r.width; ++x)
+      {
+        const size_t i = size_t(y) * r.width + x;
+        const RefRay q = refRay(r, s.dims, x, y);
+        const glm::dvec3 oc = q.o - s.centre;
+        const double b = glm::dot(oc, q.d), disc = b * b - glm::dot(oc, oc) + s.radius * s.radius;
+        const double root = -b - std::sqrt(std::max(disc, 0.0));
+        if (!fr.hit(i) || !(disc > 0.0) || !(root > q.t0 + 0.5) || !(root < q.t1 - 0.5))
+          continue;
+        const glm::dvec3 p = q.o + root * q.d;
+        if (!(std::abs(glm::dot(glm::normalize(p - s.centre), q.d)) > 0.3))
+          continue; // grazing: a small depth error moves the point far along the ray
+        const glm::dvec4 h = toIndex * glm::dvec4((2.0 * x + 1.0) / r.width - 1.0, (2.0 * y + 1.0) / r.height - 1.0,
+                                         2.0 * double(fr.depth[i]) - 1.0, 1.0);
+        maxPointErr = std::max(maxPointErr, glm::length(glm::dvec3(h) / h.w - p));
+      }
+    if (f == 0)
+      std::printf("oblique parallel view from inside the box: %d expected hits, %d hits, %d disagree, "
+                  "hit points within %.3f voxel\n", k.expectedHits, fr.hits(), k.disagree, maxPointErr);
+    EXPECT_GT(k.expectedHits, 500);
+    EXPECT_LE(k.disagree, k.expectedHits / 50) << "frame " << f;
+    EXPECT_LT(maxPointErr, fr.stats.kind == FrameKind::Predicted ? refinedBracket(r.settings) : 0.08) << "frame " << f;
   }
 }
 

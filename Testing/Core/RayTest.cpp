@@ -237,6 +237,7 @@ TEST(Ray, PixelRaysPassThroughTheirPixelCentresOnTheNearAndFarPlanes)
     p.camera = cameraOf(r);
     const glm::dmat4 clipToIndex = glm::inverse(r.worldToClip * r.indexToWorld);
     double worst = 0.0;
+    double tNearLo = 1e30, tNearHi = -1e30, depthRange = 0.0; // parallel views
     for (int y = 0; y < p.height; y += 2)
       for (int x = 0; x < p.width; x += 3)
       {
@@ -253,18 +254,30 @@ TEST(Ray, PixelRaysPassThroughTheirPixelCentresOnTheNearAndFarPlanes)
         const glm::dvec3 o(pr.ray.origin), d(pr.ray.dir);
         // The ray's line passes pn (pf is checked at the span's end below)...
         const double offLine = glm::length(glm::cross(pn - o, d)) / scale;
-        // ...and its span starts at pn, or at its origin (t = 0) where pn lies behind that:
-        // a parallel ray starts on the plane through the eye square to it, which with
-        // anisotropic spacing or a sheared view is not the near plane's.
-        const double errNear = pr.span.t0 > 0.0f ? glm::length(glm::dvec3(pr.ray.at(pr.span.t0)) - pn) / scale
-                                                 : std::max(0.0, glm::dot(pn - o, d)) / scale;
+        // ...and its span starts at pn, in front of the ray's origin: every near plane here
+        // lies in front of the eye, and a parallel ray starts on the camera plane, which
+        // is parallel to the near plane even where anisotropic spacing or a shear turns
+        // both away from square to the rays. So no pixel loses the depth between them.
+        const double errNear = glm::length(glm::dvec3(pr.ray.at(pr.span.t0)) - pn) / scale;
         const double errFar = glm::length(glm::dvec3(pr.ray.at(pr.span.t1)) - pf) / scale;
         worst = std::max({ worst, offLine, errNear, errFar });
         EXPECT_LT(offLine, 1e-5) << k.name << " pixel " << x << "," << y;
         EXPECT_LT(errNear, 1e-5) << k.name << " pixel " << x << "," << y;
         EXPECT_LT(errFar, 1e-5) << k.name << " pixel " << x << "," << y;
-        EXPECT_EQ(pr.span.t0 == 0.0f, k.parallel && glm::dot(pn - o, d) <= 1e-5 * scale) << k.name;
+        EXPECT_GT(pr.span.t0, 0.0f) << k.name << " pixel " << x << "," << y;
+        // A parallel ray's t is its depth from the camera plane (the fronts and the
+        // reprojection take it so): the same near-plane depth over the whole screen.
+        if (k.parallel)
+        {
+          EXPECT_NEAR(depthAlongRays(p.camera, pr.ray.at(pr.span.t0)), pr.span.t0, 1e-5 * scale) << k.name;
+          tNearLo = std::min(tNearLo, double(pr.span.t0));
+          tNearHi = std::max(tNearHi, double(pr.span.t0));
+          depthRange = scale;
+        }
       }
+    // Within the float rounding of origins some hundred voxels out.
+    if (k.parallel)
+      EXPECT_NEAR(tNearLo, tNearHi, 1e-6 * depthRange) << k.name;
     std::printf("[ rays ] %s: the span's ends within %.2g of the depth range from the planes' points\n", k.name, worst);
   }
 }

@@ -102,9 +102,11 @@ struct Camera
   /// The primary rays as linear functions of a pixel centre's normalised device
   /// coordinates (u, v), formed in double by makeCamera: with perspective, the direction
   /// from the eye toward the far plane's point at (u, v) is along rayBase + u rayU + v rayV;
-  /// with parallel projection that is the ray's origin (on the plane through the eye
-  /// across the rays) and every ray's direction is rayDir.
+  /// with parallel projection that is the ray's origin (on the camera plane: through the
+  /// eye, parallel to the near plane) and every ray's direction is rayDir.
   glm::vec3 rayBase{ 0.0f, 0.0f, 1.0f }, rayU{ 1.0f, 0.0f, 0.0f }, rayV{ 0.0f, 1.0f, 0.0f }, rayDir{ 0.0f, 0.0f, 1.0f };
+  /// Parallel projection: a point p lies at t = dot(p - eye, depthAxis) along the rays.
+  glm::vec3 depthAxis{ 0.0f, 0.0f, 1.0f };
   /// The near and far clipping planes: point p lies on one where dot(xyz, p) + w = 0.
   glm::vec4 nearPlane{ 0.0f, 0.0f, 1.0f, 1.0f }, farPlane{ 0.0f, 0.0f, 1.0f, -1.0f };
 };
@@ -148,16 +150,20 @@ inline Camera makeCamera(const glm::dmat4& indexToWorld, const glm::dmat4& world
   glm::dvec3 base, du, dv;
   if (parallel)
   {
-    // An affine map: the near plane's point is linear in (u, v), and so is its foot on the
-    // plane through the eye square to the rays (their t is the depth along them there,
-    // as depthAlongRays and the brick fronts take it).
+    // An affine map: the near plane's point is linear in (u, v), and so is the point where
+    // its ray crosses the camera plane. That plane is parallel to the near one, so every
+    // ray reaches the near plane at the same t > 0. (The plane through the eye square to
+    // the rays is not parallel to it with anisotropic spacing or a sheared view: off the
+    // screen's middle the near plane could lie behind a ray's start.)
     const glm::dvec3 d = glm::normalize(point(0, 0, 1) - point(0, 0, -1));
-    auto across = [&](glm::dvec3 q) { return q - glm::dot(q, d) * d; };
+    const glm::dvec3 n(nearPlane), depthAxis = n / glm::dot(n, d);
+    auto toCameraPlane = [&](glm::dvec3 q) { return q - glm::dot(q, depthAxis) * d; }; // along -d
     const glm::dvec3 p0 = point(0, 0, -1);
-    base = p0 + glm::dot(e - p0, d) * d;
-    du = across(point(1, 0, -1) - p0);
-    dv = across(point(0, 1, -1) - p0);
+    base = e + toCameraPlane(p0 - e);
+    du = toCameraPlane(point(1, 0, -1) - p0);
+    dv = toCameraPlane(point(0, 1, -1) - p0);
     c.rayDir = glm::vec3(d);
+    c.depthAxis = glm::vec3(depthAxis);
   }
   else
   {
@@ -317,28 +323,20 @@ inline FrameParams lastFrameParams(const FrameParams& now)
   return then;
 }
 
-/// The direction of the centre pixel's ray; with parallel projection, every ray's.
-inline glm::vec3 viewDirection(const FrameParams& p)
-{
-  return viewRay(p, p.width / 2, p.height / 2).ray.dir;
-}
-
 /// The t at which the rays of camera `c` reach point p: its distance from the eye, or for
-/// parallel rays, which start on the camera plane through the eye, its depth along the
-/// view direction `viewDir`.
-PBVR_HOSTDEV inline float depthAlongRays(const Camera& c, glm::vec3 viewDir, glm::vec3 p)
+/// parallel rays, which start on the camera plane, its depth from that plane along them.
+PBVR_HOSTDEV inline float depthAlongRays(const Camera& c, glm::vec3 p)
 {
-  return c.parallel ? glm::dot(p - c.eye, viewDir) : glm::length(p - c.eye);
+  return c.parallel ? glm::dot(p - c.eye, c.depthAxis) : glm::length(p - c.eye);
 }
 
 /// Predictor::Reprojection for pixel (x, y) of the last frame, whose value was `t`: the
 /// index of the pixel of this frame that its hit point lands on, and the point's t along
 /// that pixel's ray as float bits. A t >= 0 orders as its bits do, so the nearest of the
 /// points landing on a pixel is an atomic minimum of the bits, in any order of threads.
-/// `viewDir` is this frame's view direction (depthAlongRays). False for a miss, and for a
-/// point that lands off the screen or behind the eye.
+/// False for a miss, and for a point that lands off the screen or behind the eye.
 PBVR_HOSTDEV inline bool reprojectHit(const FrameParams& now, const FrameParams& then,
-  glm::vec3 viewDir, int x, int y, float t, size_t& slot, uint32_t& bits)
+  int x, int y, float t, size_t& slot, uint32_t& bits)
 {
   if (!(t >= 0.0f))
     return false;
@@ -349,7 +347,7 @@ PBVR_HOSTDEV inline bool reprojectHit(const FrameParams& now, const FrameParams&
   const glm::vec2 q = clipToPixel(c, now.width, now.height);
   if (!(q.x >= 0.0f && q.x < float(now.width) && q.y >= 0.0f && q.y < float(now.height)))
     return false;
-  const float tn = depthAlongRays(now.camera, viewDir, p);
+  const float tn = depthAlongRays(now.camera, p);
   if (!(tn >= 0.0f))
     return false;
   slot = size_t(int(q.y)) * size_t(now.width) + size_t(int(q.x));
