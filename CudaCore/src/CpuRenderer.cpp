@@ -152,21 +152,33 @@ void screenBoxOf(const glm::mat4& indexToClip, glm::vec3 boxLo, glm::vec3 boxHi,
   lo = glm::ivec2(0);
   hi = glm::ivec2(width - 1, height - 1);
   // The corners from one product and the box's three edges: the fronts project tens of
-  // thousands of boxes a frame.
+  // thousands of boxes a frame. Corner i adds the edges its bits name, as 0/1 factors
+  // (exact, so the sums are those of adding the edges) in a loop the compiler turns
+  // into vector code: a third of the fronts' instructions went here corner by corner.
   const glm::vec3 e = boxHi - boxLo;
   const glm::vec4 c0 = indexToClip * glm::vec4(boxLo, 1.0f);
   const glm::vec4 ex = indexToClip[0] * e.x, ey = indexToClip[1] * e.y, ez = indexToClip[2] * e.z;
-  glm::vec2 a(kFar), b(-kFar);
+  static constexpr float bit0[8] = { 0, 1, 0, 1, 0, 1, 0, 1 }, bit1[8] = { 0, 0, 1, 1, 0, 0, 1, 1 },
+                         bit2[8] = { 0, 0, 0, 0, 1, 1, 1, 1 };
+  float px[8], py[8];
+  int unreliable = 0;
   for (int i = 0; i < 8; ++i)
   {
-    const glm::vec4 zero(0.0f);
-    const glm::vec4 c = c0 + (i & 1 ? ex : zero) + (i & 2 ? ey : zero) + (i & 4 ? ez : zero);
+    auto corner = [&](int k) { return c0[k] + bit0[i] * ex[k] + bit1[i] * ey[k] + bit2[i] * ez[k]; };
+    const float x = corner(0), y = corner(1), z = corner(2), cw = corner(3);
     // Behind the eye, or so near its plane that the projection is unreliable.
-    if (!(c.w > 1e-6f * (std::fabs(c.x) + std::fabs(c.y) + std::fabs(c.z))))
-      return;
-    const glm::vec2 px = clipToPixel(c, width, height);
-    a = glm::min(a, px);
-    b = glm::max(b, px);
+    unreliable |= !(cw > 1e-6f * (std::fabs(x) + std::fabs(y) + std::fabs(z)));
+    // clipToPixel, written out on scalars so that the loop is vector code.
+    px[i] = (x / cw + 1.0f) * 0.5f * float(width);
+    py[i] = (y / cw + 1.0f) * 0.5f * float(height);
+  }
+  if (unreliable)
+    return;
+  glm::vec2 a(px[0], py[0]), b = a;
+  for (int i = 1; i < 8; ++i)
+  {
+    a = glm::min(a, glm::vec2(px[i], py[i]));
+    b = glm::max(b, glm::vec2(px[i], py[i]));
   }
   // Pixel x's centre is x + 0.5: the pixels whose centres lie in [a - margin, b + margin].
   const glm::vec2 limit(float(width - 1), float(height - 1));
@@ -264,60 +276,80 @@ bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<
         return false;
     }
   const float iso = float(p.isovalue);
+  if (!blocks.hasShell || blocks.shellIso != iso)
+    return false;
   const glm::vec3 cells(blocks.cells), margin = 1e-3f + 1e-5f * glm::abs(eye);
-  auto mayHold = [&](glm::ivec3 b) {
-    const BrickRange& r = blocks.ranges[blocks.indexOf(b)];
-    return containsIso(r.min, r.max, iso);
+  auto holdsEye = [&](glm::vec3 lo, glm::vec3 hi) {
+    return !cam.parallel && glm::all(glm::greaterThanEqual(eye, lo - margin)) &&
+      glm::all(glm::lessThanEqual(eye, hi + margin));
   };
-  // The blocks are visited in parallel, a slab of z at a time; each open one takes the next
-  // slot of `rects`, whose size is the slots and is kept between frames (no allocation or
-  // clearing in a steady view). Where the slots run out the pass is repeated with as many
-  // as it needed.
+  auto boxOf = [&](glm::ivec3 b, glm::vec3& lo, glm::vec3& hi) {
+    lo = glm::vec3(b * kFrontBlock);
+    hi = glm::min(lo + float(kFrontBlock), cells);
+  };
+  // The blocks that hold the eye (a few at most, from the eye's cell less and plus the
+  // margin, clamped to the grid) cover the screen at t = 0 where they may hold the
+  // isovalue, in or out of the shell.
+  const glm::vec3 maxBlock(blocks.count - 1);
+  const glm::ivec3 eyeLo(glm::clamp(glm::floor((eye - margin) / float(kFrontBlock)) - 1.0f, glm::vec3(0.0f), maxBlock));
+  const glm::ivec3 eyeHi(glm::clamp(glm::floor((eye + margin) / float(kFrontBlock)), glm::vec3(0.0f), maxBlock));
+  // Each open block takes the next slot of `rects`, whose size is the slots and is kept
+  // between frames (no allocation or clearing in a steady view). Where the slots run out
+  // the pass is repeated with as many as it needed.
   std::atomic<size_t> used{ 0 };
   auto visit = [&](size_t slots) {
     used = 0;
-    tbb::parallel_for(tbb::blocked_range<int>(0, blocks.count.z), [&](const tbb::blocked_range<int>& zs) {
-      for (int z = zs.begin(); z != zs.end(); ++z)
-        for (int y = 0; y < blocks.count.y; ++y)
-          for (int x = 0; x < blocks.count.x; ++x)
-          {
-            const glm::ivec3 b(x, y, z);
-            if (!mayHold(b))
-              continue;
-            const glm::vec3 lo = glm::vec3(b * kFrontBlock), hi = glm::min(lo + float(kFrontBlock), cells);
-            const bool holdsEye = !cam.parallel && glm::all(glm::greaterThanEqual(eye, lo - margin)) &&
-              glm::all(glm::lessThanEqual(eye, hi + margin));
-            // A ray from the eye enters the block through a face turned to the eye (for
-            // parallel rays, to their direction). Where every such face's neighbour may
-            // hold the isovalue the ray was in that neighbour first, at a t no greater.
-            bool open = holdsEye;
-            for (int a = 0; a < 3 && !open; ++a)
-              for (int side = 0; side < 2 && !open; ++side)
-              {
-                const bool turned = cam.parallel
-                  ? (side == 0 ? cam.rayDir[a] >= 0.0f : cam.rayDir[a] <= 0.0f)
-                  : (side == 0 ? eye[a] <= lo[a] + margin[a] : eye[a] >= hi[a] - margin[a]);
-                glm::ivec3 nb = b;
-                nb[a] += side == 0 ? -1 : 1;
-                open = turned && (nb[a] < 0 || nb[a] >= blocks.count[a] || !mayHold(nb));
-              }
-            if (!open)
-              continue;
-            // The least t: the eye's distance from the box, or along parallel rays the
-            // least depth of a corner (depthAlongRays); less a margin for the rays' rounding.
-            float t = glm::length(glm::max(glm::max(lo - eye, eye - hi), glm::vec3(0.0f)));
-            if (cam.parallel)
-              t = glm::dot(lo - eye, cam.depthAxis) +
-                glm::dot(glm::min((hi - lo) * cam.depthAxis, glm::vec3(0.0f)), glm::vec3(1.0f));
-            glm::ivec2 a(0), c(w - 1, h - 1);
-            if (!holdsEye)
-              screenBoxOf(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);
-            if (a.x > c.x || a.y > c.y)
-              continue; // off screen
-            const size_t k = used.fetch_add(1, std::memory_order_relaxed);
-            if (k < slots)
-              rects[k] = { a.x, a.y, c.x, c.y, std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f) };
-          }
+    auto keep = [&](FrontRect r) {
+      const size_t k = used.fetch_add(1, std::memory_order_relaxed);
+      if (k < slots)
+        rects[k] = r;
+    };
+    for (int z = eyeLo.z; z <= eyeHi.z && !cam.parallel; ++z)
+      for (int y = eyeLo.y; y <= eyeHi.y; ++y)
+        for (int x = eyeLo.x; x <= eyeHi.x; ++x)
+        {
+          const glm::ivec3 b(x, y, z);
+          const BrickRange& r = blocks.ranges[blocks.indexOf(b)];
+          glm::vec3 lo, hi;
+          boxOf(b, lo, hi);
+          if (containsIso(r.min, r.max, iso) && holdsEye(lo, hi))
+            keep({ 0, 0, w - 1, h - 1, 0.0f });
+        }
+    // The shell's blocks, in parallel. A ray from the eye enters a block through a face
+    // turned to the eye (for parallel rays, to their direction). Where no such face is
+    // one of the shell's (every neighbour behind them may hold the isovalue) the ray was
+    // in that neighbour first, at a t no greater.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.shellSize), [&](const tbb::blocked_range<size_t>& range) {
+      for (size_t k = range.begin(); k != range.end(); ++k)
+      {
+        const uint64_t entry = blocks.shell[k], index = entry >> 6;
+        const glm::ivec3 b(int(index % uint64_t(blocks.count.x)),
+          int(index / uint64_t(blocks.count.x) % uint64_t(blocks.count.y)),
+          int(index / (uint64_t(blocks.count.x) * uint64_t(blocks.count.y))));
+        glm::vec3 lo, hi;
+        boxOf(b, lo, hi);
+        if (holdsEye(lo, hi))
+          continue; // drawn above
+        uint64_t turned = 0;
+        for (int a = 0; a < 3; ++a)
+        {
+          const bool low = cam.parallel ? cam.rayDir[a] >= 0.0f : eye[a] <= lo[a] + margin[a];
+          const bool high = cam.parallel ? cam.rayDir[a] <= 0.0f : eye[a] >= hi[a] - margin[a];
+          turned |= uint64_t(low) << (2 * a) | uint64_t(high) << (2 * a + 1);
+        }
+        if ((turned & entry & 63u) == 0)
+          continue;
+        // The least t: the eye's distance from the box, or along parallel rays the
+        // least depth of a corner (depthAlongRays); less a margin for the rays' rounding.
+        float t = glm::length(glm::max(glm::max(lo - eye, eye - hi), glm::vec3(0.0f)));
+        if (cam.parallel)
+          t = glm::dot(lo - eye, cam.depthAxis) +
+            glm::dot(glm::min((hi - lo) * cam.depthAxis, glm::vec3(0.0f)), glm::vec3(1.0f));
+        glm::ivec2 a, c;
+        screenBoxOf(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);
+        if (a.x <= c.x && a.y <= c.y) // else off screen
+          keep({ a.x, a.y, c.x, c.y, std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f) });
+      }
     });
     return used.load();
   };
@@ -507,6 +539,8 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   // Built here, not in prepareFrame: the CUDA backend walks the regions instead.
   const size_t bricksBefore = bricks.bytes();
   bricks.updateClearance(float(r.isovalue));
+  if (brickFronts)
+    bricks.updateFrontShell(float(r.isovalue));
   stats.bufferBytes += bricks.bytes() - bricksBefore;
   FrameBuffers out;
   out.predictionIn = view.prediction.read();

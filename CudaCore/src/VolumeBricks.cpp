@@ -148,6 +148,8 @@ void VolumeBricks::clear()
   blocks_.clear();
   clearance_.clear();
   clearanceValid_ = false;
+  shell_.clear();
+  shellValid_ = false;
   valid_ = false;
 }
 
@@ -155,6 +157,7 @@ Status VolumeBricks::build(const VolumeDesc& volume, int brickSize)
 {
   valid_ = false;
   clearanceValid_ = false;
+  shellValid_ = false;
   if (!volume.data || volume.dims.x < 1 || volume.dims.y < 1 || volume.dims.z < 1)
     return Status::InvalidVolume;
   if (brickSize < 1)
@@ -335,12 +338,63 @@ void VolumeBricks::updateClearance(float iso)
   clearanceValid_ = true;
 }
 
+void VolumeBricks::updateFrontShell(float iso)
+{
+  if (!valid_ || (shellValid_ && iso == shellIso_))
+    return;
+  shellValid_ = false;
+  shell_.clear();
+  const glm::ivec3 n = blockCount_;
+  auto mayHold = [&](glm::ivec3 b) {
+    const BrickRange& r = blocks_[size_t(b.x) + size_t(n.x) * (size_t(b.y) + size_t(n.y) * size_t(b.z))];
+    return containsIso(r.min, r.max, iso);
+  };
+  try
+  {
+    uint64_t index = 0;
+    for (int z = 0; z < n.z; ++z)
+      for (int y = 0; y < n.y; ++y)
+        for (int x = 0; x < n.x; ++x, ++index)
+        {
+          const glm::ivec3 b(x, y, z);
+          if (!mayHold(b))
+            continue;
+          uint64_t faces = 0;
+          for (int a = 0; a < 3; ++a)
+            for (int side = 0; side < 2; ++side)
+            {
+              glm::ivec3 nb = b;
+              nb[a] += side == 0 ? -1 : 1;
+              if (nb[a] < 0 || nb[a] >= n[a] || !mayHold(nb))
+                faces |= uint64_t(1) << (2 * a + side);
+            }
+          if (faces != 0)
+            shell_.push_back(index << 6 | faces);
+        }
+  }
+  catch (const std::bad_alloc&)
+  {
+    shell_.clear();
+    shell_.shrink_to_fit();
+    return;
+  }
+  shellIso_ = iso;
+  shellValid_ = true;
+}
+
 FrontBlocks VolumeBricks::frontBlocks() const
 {
   FrontBlocks f;
   f.ranges = blocks_.data();
   f.count = blockCount_;
   f.cells = cells_;
+  if (shellValid_)
+  {
+    f.shell = shell_.data();
+    f.shellSize = shell_.size();
+    f.shellIso = shellIso_;
+    f.hasShell = true;
+  }
   return f;
 }
 

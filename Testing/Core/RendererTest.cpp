@@ -297,7 +297,9 @@ TEST(Renderer, QuietTilesKeepTheSameMissesAsTheStar)
 // hold the isovalue before its pixel's front. The first such block of each pixel's ray,
 // found by walking the block grid from the box, is entered at a t no less than the front.
 // Cameras outside the volume (perspective and parallel, along an axis too), inside it in
-// empty space, and inside a block that may hold the isovalue.
+// empty space, inside a block that may hold the isovalue, and inside a ball of such blocks
+// (a plateau at the isovalue) where the eye's block is none of the shell's
+// (FrontBlocks::shell): every front there must be 0.
 TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
 {
   const SphereScene s;
@@ -307,6 +309,7 @@ TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
     const char* name;
     glm::dvec3 eye, target;
     bool parallel, outside;
+    bool plateau = false; // the field clamped to at least 10 about the centre, isovalue 10
   };
   const glm::dvec3 off(0.5, -0.5, 0.0);
   const Case cases[] = {
@@ -319,15 +322,23 @@ TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
     { "inside, in empty space", c + glm::dvec3(3.0, 2.0, 1.0), c + glm::dvec3(-30.0, 1.0, 2.0), false, false },
     { "inside, in a brick on the surface", c + glm::dvec3(20.0, 0.5, 0.5), c + glm::dvec3(-20.0, 3.0, 1.0), false,
       false },
+    { "inside a ball of blocks at the isovalue", c + glm::dvec3(0.3, 0.2, 0.1), c + glm::dvec3(-20.0, 3.0, 1.0), false,
+      false, true },
   };
+  std::vector<float> plateau = s.data;
+  for (float& v : plateau)
+    v = std::max(v, 10.0f);
+  const VolumeDesc plateauVol = test::describe(plateau, s.dims);
   for (const Case& k : cases)
   {
-    const FrameRequest r = test::lookAtRequest(s.vol, k.eye, k.target, 96, 96, s.radius, k.parallel);
+    const FrameRequest r = test::lookAtRequest(k.plateau ? plateauVol : s.vol, k.eye, k.target, 96, 96,
+      k.plateau ? 10.0 : s.radius, k.parallel);
     VolumeBricks bricks;
     View view;
     FrameParams p;
     FrameStatistics st;
     ASSERT_EQ(prepareFrame(r, bricks, view, p, st), Status::Ok);
+    bricks.updateFrontShell(float(r.isovalue));
     const FrontBlocks blocks = bricks.frontBlocks();
     std::vector<FrontRect> rects;
     std::vector<uint32_t> bands;
@@ -339,6 +350,8 @@ TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
       {
         const float f = front[size_t(y) * r.width + x];
         ASSERT_GE(f, 0.0f) << k.name; // every pixel written
+        if (k.plateau)
+          ASSERT_EQ(f, 0.0f) << k.name;
         const PixelRay pr = makePixelRay(p, s.vol.dims, x, y);
         if (pr.span.empty())
           continue;

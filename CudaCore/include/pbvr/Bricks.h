@@ -79,6 +79,15 @@ struct FrontBlocks
   const BrickRange* ranges = nullptr;
   glm::ivec3 count{ 0 }; ///< blocks per axis
   glm::ivec3 cells{ 0 }; ///< cells per axis of the volume
+  /// For the isovalue shellIso only (VolumeBricks::updateFrontShell), in index order: the
+  /// blocks that may hold it and have a face whose neighbour cannot (or lies outside the
+  /// grid), as index << 6 | faces, bit 2a + s of faces set for such a face of axis a
+  /// (s = 0 the low side). No ray enters any other block from outside every block that
+  /// may hold the isovalue, unless it starts inside it.
+  const uint64_t* shell = nullptr;
+  size_t shellSize = 0;
+  float shellIso = 0.0f;
+  bool hasShell = false; ///< false where none was made
 
   int64_t indexOf(glm::ivec3 b) const
   {

@@ -234,10 +234,12 @@ void quietTilesOf(const float* t, int width, int height, int radius, uint8_t* hi
 /// least t of any of its points. A ray that meets the block does so at a point of it that
 /// projects onto the ray's pixel, so no ray meets such a block before its pixel's front.
 /// Only blocks that a ray from the eye can enter from outside them are drawn: one entered
-/// from a block that may hold the isovalue lies behind that block's t. A block with a
-/// corner behind (or almost on) the eye's plane covers the screen. Returns false, with
-/// `front` untouched, where the rays do not start at the eye (an unusual projection), and
-/// the frame is then rendered without. `rects` and `bands` are scratch.
+/// from a block that may hold the isovalue lies behind that block's t. They are the
+/// shell's (FrontBlocks::shell, which `blocks` must hold for `p.isovalue`) with a face
+/// turned to the eye, and the blocks that hold the eye. A block with a corner behind (or
+/// almost on) the eye's plane covers the screen. Returns false, with `front` untouched,
+/// where the rays do not start at the eye (an unusual projection) or there is no shell for
+/// the isovalue, and the frame is then rendered without. `rects` and `bands` are scratch.
 bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<FrontRect>& rects,
   std::vector<uint32_t>& bands, float* front);
 

@@ -30,8 +30,13 @@ public:
   /// memory for it the grid has none and the walks use the regions alone.
   void updateClearance(float iso);
 
+  /// FrontBlocks::shell for `iso`, rebuilt where the isovalue or the statistics changed
+  /// since the last call: one pass over the blocks. Without memory for it there is none.
+  void updateFrontShell(float iso);
+
   BrickGrid grid() const;
-  /// The ranges of the blocks of kFrontBlock^3 cells (built with the bricks).
+  /// The ranges of the blocks of kFrontBlock^3 cells (built with the bricks), and their
+  /// shell where updateFrontShell made one.
   FrontBlocks frontBlocks() const;
   /// Variances are in the data's units squared, times one power of two where the
   /// largest would not fit a float (data beyond ~1e19): only their ratios matter to kappa.
@@ -45,7 +50,7 @@ public:
   size_t bytes() const
   {
     return stats_.size() * sizeof(BrickStatistics) + (regions_.size() + blocks_.size()) * sizeof(BrickRange) +
-      clearance_.size();
+      clearance_.size() + shell_.capacity() * sizeof(uint64_t);
   }
   void clear();
 
@@ -58,6 +63,9 @@ private:
   std::vector<uint8_t> clearance_;
   float clearanceIso_ = 0.0f;
   bool clearanceValid_ = false;
+  std::vector<uint64_t> shell_; ///< frontBlocks().shell
+  float shellIso_ = 0.0f;
+  bool shellValid_ = false;
   glm::ivec3 count_{ 0 }, cells_{ 0 }, regionCount_{ 0 }, blockCount_{ 0 };
   int size_ = 0;
   float vMin_ = 0.0f, vMax_ = 0.0f, kappaMin_ = -1.0f, kappaMax_ = -1.0f;
