@@ -287,9 +287,9 @@ bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<
     lo = glm::vec3(b * kFrontBlock);
     hi = glm::min(lo + float(kFrontBlock), cells);
   };
-  // The blocks that hold the eye (a few at most, from the eye's cell less and plus the
-  // margin, clamped to the grid) cover the screen at t = 0 where they may hold the
-  // isovalue, in or out of the shell.
+  // The blocks that hold the eye (within the margin; at most 3 a side are tried, clamped to
+  // the grid) cover the screen at t = 0 where they may hold the isovalue, in the shell or
+  // not.
   const glm::vec3 maxBlock(blocks.count - 1);
   const glm::ivec3 eyeLo(glm::clamp(glm::floor((eye - margin) / float(kFrontBlock)) - 1.0f, glm::vec3(0.0f), maxBlock));
   const glm::ivec3 eyeHi(glm::clamp(glm::floor((eye + margin) / float(kFrontBlock)), glm::vec3(0.0f), maxBlock));
