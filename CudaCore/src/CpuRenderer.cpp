@@ -322,22 +322,19 @@ bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<
     tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.shellSize), [&](const tbb::blocked_range<size_t>& range) {
       for (size_t k = range.begin(); k != range.end(); ++k)
       {
-        const uint64_t entry = blocks.shell[k], index = entry >> 6;
-        const glm::ivec3 b(int(index % uint64_t(blocks.count.x)),
-          int(index / uint64_t(blocks.count.x) % uint64_t(blocks.count.y)),
-          int(index / (uint64_t(blocks.count.x) * uint64_t(blocks.count.y))));
+        const FrontShellBlock& entry = blocks.shell[k];
         glm::vec3 lo, hi;
-        boxOf(b, lo, hi);
+        boxOf(entry.block, lo, hi);
         if (holdsEye(lo, hi))
           continue; // drawn above
-        uint64_t turned = 0;
+        uint32_t turned = 0;
         for (int a = 0; a < 3; ++a)
         {
           const bool low = cam.parallel ? cam.rayDir[a] >= 0.0f : eye[a] <= lo[a] + margin[a];
           const bool high = cam.parallel ? cam.rayDir[a] <= 0.0f : eye[a] >= hi[a] - margin[a];
-          turned |= uint64_t(low) << (2 * a) | uint64_t(high) << (2 * a + 1);
+          turned |= uint32_t(low) << (2 * a) | uint32_t(high) << (2 * a + 1);
         }
-        if ((turned & entry & 63u) == 0)
+        if ((turned & entry.faces) == 0)
           continue;
         // The least t: the eye's distance from the box, or along parallel rays the
         // least depth of a corner (depthAlongRays); less a margin for the rays' rounding.

@@ -344,32 +344,32 @@ void VolumeBricks::updateFrontShell(float iso)
     return;
   shellValid_ = false;
   shell_.clear();
-  const glm::ivec3 n = blockCount_;
+  const FrontBlocks f = frontBlocks();
+  const glm::ivec3 n = f.count;
   auto mayHold = [&](glm::ivec3 b) {
-    const BrickRange& r = blocks_[size_t(b.x) + size_t(n.x) * (size_t(b.y) + size_t(n.y) * size_t(b.z))];
+    const BrickRange& r = f.ranges[f.indexOf(b)];
     return containsIso(r.min, r.max, iso);
   };
   try
   {
-    uint64_t index = 0;
     for (int z = 0; z < n.z; ++z)
       for (int y = 0; y < n.y; ++y)
-        for (int x = 0; x < n.x; ++x, ++index)
+        for (int x = 0; x < n.x; ++x)
         {
           const glm::ivec3 b(x, y, z);
           if (!mayHold(b))
             continue;
-          uint64_t faces = 0;
+          uint32_t faces = 0;
           for (int a = 0; a < 3; ++a)
             for (int side = 0; side < 2; ++side)
             {
               glm::ivec3 nb = b;
               nb[a] += side == 0 ? -1 : 1;
               if (nb[a] < 0 || nb[a] >= n[a] || !mayHold(nb))
-                faces |= uint64_t(1) << (2 * a + side);
+                faces |= 1u << (2 * a + side);
             }
           if (faces != 0)
-            shell_.push_back(index << 6 | faces);
+            shell_.push_back({ b, faces });
         }
   }
   catch (const std::bad_alloc&)

@@ -71,6 +71,14 @@ constexpr int kClearanceMax = 255;
 /// later still, but their drawing would cost more than the walk it saves.
 constexpr int kFrontBlock = 4;
 
+/// A block of FrontBlocks::shell and its faces whose neighbour cannot hold the isovalue
+/// (or lies outside the grid): bit 2a + s for axis a, s = 0 the low side.
+struct FrontShellBlock
+{
+  glm::ivec3 block{ 0 };
+  uint32_t faces = 0;
+};
+
 /// The value ranges of the blocks of kFrontBlock^3 cells, x fastest: block b covers the
 /// cells [b kFrontBlock, (b+1) kFrontBlock) of each axis and its range holds every voxel
 /// they read, as a brick's does (NaN where none is finite).
@@ -80,11 +88,10 @@ struct FrontBlocks
   glm::ivec3 count{ 0 }; ///< blocks per axis
   glm::ivec3 cells{ 0 }; ///< cells per axis of the volume
   /// For the isovalue shellIso only (VolumeBricks::updateFrontShell), in index order: the
-  /// blocks that may hold it and have a face whose neighbour cannot (or lies outside the
-  /// grid), as index << 6 | faces, bit 2a + s of faces set for such a face of axis a
-  /// (s = 0 the low side). No ray enters any other block from outside every block that
-  /// may hold the isovalue, unless it starts inside it.
-  const uint64_t* shell = nullptr;
+  /// blocks that may hold it and have a face whose neighbour cannot. No ray enters any
+  /// other block from outside every block that may hold the isovalue, unless it starts
+  /// inside it.
+  const FrontShellBlock* shell = nullptr;
   size_t shellSize = 0;
   float shellIso = 0.0f;
   bool hasShell = false; ///< false where none was made

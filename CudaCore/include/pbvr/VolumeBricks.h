@@ -50,7 +50,7 @@ public:
   size_t bytes() const
   {
     return stats_.size() * sizeof(BrickStatistics) + (regions_.size() + blocks_.size()) * sizeof(BrickRange) +
-      clearance_.size() + shell_.capacity() * sizeof(uint64_t);
+      clearance_.size() + shell_.capacity() * sizeof(FrontShellBlock);
   }
   void clear();
 
@@ -63,7 +63,7 @@ private:
   std::vector<uint8_t> clearance_;
   float clearanceIso_ = 0.0f;
   bool clearanceValid_ = false;
-  std::vector<uint64_t> shell_; ///< frontBlocks().shell
+  std::vector<FrontShellBlock> shell_; ///< frontBlocks().shell
   float shellIso_ = 0.0f;
   bool shellValid_ = false;
   glm::ivec3 count_{ 0 }, cells_{ 0 }, regionCount_{ 0 }, blockCount_{ 0 };
