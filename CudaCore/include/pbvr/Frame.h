@@ -107,8 +107,12 @@ struct Camera
   glm::vec3 rayBase{ 0.0f, 0.0f, 1.0f }, rayU{ 1.0f, 0.0f, 0.0f }, rayV{ 0.0f, 1.0f, 0.0f }, rayDir{ 0.0f, 0.0f, 1.0f };
   /// Parallel projection: a point p lies at t = dot(p - eye, depthAxis) along the rays.
   glm::vec3 depthAxis{ 0.0f, 0.0f, 1.0f };
-  /// The near and far clipping planes: point p lies on one where dot(xyz, p) + w = 0.
-  glm::vec4 nearPlane{ 0.0f, 0.0f, 1.0f, 1.0f }, farPlane{ 0.0f, 0.0f, 1.0f, -1.0f };
+  /// The near and far clipping planes: their unit normals (toward the far side) and
+  /// signed distances from the rays' start along them. That start is the eye, or a point
+  /// of the camera plane, which is parallel to both, so the distances are the frame's and a
+  /// ray of direction d reaches the near plane at t = nearDistance / dot(nearNormal, d).
+  glm::vec3 nearNormal{ 0.0f, 0.0f, 1.0f }, farNormal{ 0.0f, 0.0f, 1.0f };
+  float nearDistance = -1.0f, farDistance = 1.0f;
 };
 
 /// The index-space point at normalised device coordinates (x, y, z), in float for the
@@ -180,9 +184,14 @@ inline Camera makeCamera(const glm::dmat4& indexToWorld, const glm::dmat4& world
   c.rayBase = glm::vec3(base);
   c.rayU = glm::vec3(du);
   c.rayV = glm::vec3(dv);
-  auto plane = [](glm::dvec4 q) { return glm::vec4(q / glm::length(glm::dvec3(q))); };
-  c.nearPlane = plane(nearPlane);
-  c.farPlane = plane(farPlane);
+  // Plane q holds the points p with dot(xyz, p) + w = 0.
+  auto plane = [&](glm::dvec4 q, glm::vec3& normal, float& distance) {
+    const double length = glm::length(glm::dvec3(q));
+    normal = glm::vec3(glm::dvec3(q) / length);
+    distance = float(-(glm::dot(glm::dvec3(q), e) + q.w) / length);
+  };
+  plane(nearPlane, c.nearNormal, c.nearDistance);
+  plane(farPlane, c.farNormal, c.farDistance);
   return c;
 }
 
@@ -284,11 +293,8 @@ PBVR_HOSTDEV inline PixelRay viewRay(const FrameParams& p, int x, int y)
   // near plane, so a pixel's t does not jump when the clipping range is reset.
   r.ray.dir = c.parallel ? c.rayDir : glm::normalize(q);
   r.ray.origin = c.parallel ? q : c.eye;
-  auto toPlane = [&](glm::vec4 plane) {
-    const glm::vec3 normal(plane);
-    return -(glm::dot(normal, r.ray.origin) + plane.w) / glm::dot(normal, r.ray.dir);
-  };
-  r.span = { maxf(toPlane(c.nearPlane), 0.0f), toPlane(c.farPlane) };
+  r.span = { maxf(c.nearDistance / glm::dot(c.nearNormal, r.ray.dir), 0.0f),
+    c.farDistance / glm::dot(c.farNormal, r.ray.dir) };
   return r;
 }
 
