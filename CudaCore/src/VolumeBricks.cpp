@@ -371,6 +371,7 @@ void VolumeBricks::updateFrontShell(float iso)
           if (faces != 0)
             shell_.push_back({ b, faces });
         }
+    shell_.shrink_to_fit(); // grown by doubling; it is rebuilt only when the isovalue changes
   }
   catch (const std::bad_alloc&)
   {
