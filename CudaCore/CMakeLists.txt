@@ -38,7 +38,7 @@ if(PBVR_CPU_DISPATCH AND NOT PBVR_CPU_ARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "^
     CMAKE_CXX_COMPILER_ID MATCHES "^(GNU|Clang)$" AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
   set(PBVR_HAVE_CPU_V3 ON)
   add_library(pbvr_cpu_v3 SHARED src/CpuKernels.cpp)
-  target_link_libraries(pbvr_cpu_v3 PRIVATE pbvr_core)
+  target_link_libraries(pbvr_cpu_v3 PRIVATE pbvr_core TBB::tbb)
   target_compile_definitions(pbvr_cpu_v3 PRIVATE PBVR_CPU_V3_COPY)
   target_compile_options(pbvr_cpu_v3 PRIVATE -march=x86-64-v3 -Wall -Wextra)
   set(map "${CMAKE_CURRENT_SOURCE_DIR}/src/CpuKernelsV3.map")

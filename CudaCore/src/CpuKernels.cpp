@@ -1,8 +1,13 @@
 // The CPU backend's hot code; see CpuKernels.h. This file is compiled once per copy;
 // PBVR_CPU_V3_COPY marks the x86-64-v3 one.
 #include "CpuKernels.h"
+#include "ScreenBox.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstring>
 
@@ -87,6 +92,163 @@ void renderTiles(const TileJob& job, int begin, int end, Totals& local)
   });
 }
 
+/// brickFrontsOf (Renderer.h).
+bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<FrontRect>& rects,
+  std::vector<uint32_t>& bands, float* front)
+{
+  const int w = p.width, h = p.height;
+  const Camera& cam = p.camera;
+  const glm::vec3 eye = cam.eye;
+  // A perspective pixel's ray starts at the eye; the fronts need it to be the line that
+  // projects to the pixel's centre, which holds where that line passes the eye.
+  if (!cam.parallel)
+    for (const glm::ivec2 q : { glm::ivec2(w / 2, h / 2), glm::ivec2(0, 0), glm::ivec2(w - 1, h - 1) })
+    {
+      const glm::vec2 n = pixelCentreNdc(p, q.x, q.y);
+      const glm::vec3 pn = unproject(cam.clipToIndex, n.x, n.y, -1.0f);
+      const glm::vec3 pf = unproject(cam.clipToIndex, n.x, n.y, 1.0f);
+      const glm::vec3 d = glm::normalize(pf - pn), e = eye - pn;
+      if (!(glm::length(e - glm::dot(e, d) * d) <= 1e-4f * (1.0f + glm::length(e))))
+        return false;
+    }
+  const float iso = float(p.isovalue);
+  if (!blocks.hasShell || blocks.shellIso != iso)
+    return false;
+  const glm::vec3 cells(blocks.cells), margin = 1e-3f + 1e-5f * glm::abs(eye);
+  auto holdsEye = [&](glm::vec3 lo, glm::vec3 hi) {
+    return !cam.parallel && glm::all(glm::greaterThanEqual(eye, lo - margin)) &&
+      glm::all(glm::lessThanEqual(eye, hi + margin));
+  };
+  auto boxOf = [&](glm::ivec3 b, glm::vec3& lo, glm::vec3& hi) {
+    lo = glm::vec3(b * kFrontBlock);
+    hi = glm::min(lo + float(kFrontBlock), cells);
+  };
+  // The blocks that hold the eye (within the margin; at most 3 a side are tried, clamped to
+  // the grid) cover the screen at t = 0 where they may hold the isovalue, in the shell or
+  // not.
+  const glm::vec3 maxBlock(blocks.count - 1);
+  const glm::ivec3 eyeLo(glm::clamp(glm::floor((eye - margin) / float(kFrontBlock)) - 1.0f, glm::vec3(0.0f), maxBlock));
+  const glm::ivec3 eyeHi(glm::clamp(glm::floor((eye + margin) / float(kFrontBlock)), glm::vec3(0.0f), maxBlock));
+  // Each open block takes the next slot of `rects`, whose size is the slots and is kept
+  // between frames (no allocation or clearing in a steady view). Where the slots run out
+  // the pass is repeated with as many as it needed.
+  std::atomic<size_t> used{ 0 };
+  auto visit = [&](size_t slots) {
+    used = 0;
+    auto keep = [&](FrontRect r) {
+      const size_t k = used.fetch_add(1, std::memory_order_relaxed);
+      if (k < slots)
+        rects[k] = r;
+    };
+    for (int z = eyeLo.z; z <= eyeHi.z && !cam.parallel; ++z)
+      for (int y = eyeLo.y; y <= eyeHi.y; ++y)
+        for (int x = eyeLo.x; x <= eyeHi.x; ++x)
+        {
+          const glm::ivec3 b(x, y, z);
+          const BrickRange& r = blocks.ranges[blocks.indexOf(b)];
+          glm::vec3 lo, hi;
+          boxOf(b, lo, hi);
+          if (containsIso(r.min, r.max, iso) && holdsEye(lo, hi))
+            keep({ 0, 0, w - 1, h - 1, 0.0f });
+        }
+    // The shell's blocks, in parallel. A ray from the eye enters a block through a face
+    // turned to the eye (for parallel rays, to their direction). Where no such face is
+    // one of the shell's (every neighbour behind them may hold the isovalue) the ray was
+    // in that neighbour first, at a t no greater.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.shellSize), [&](const tbb::blocked_range<size_t>& range) {
+      for (size_t k = range.begin(); k != range.end(); ++k)
+      {
+        const FrontShellBlock& entry = blocks.shell[k];
+        glm::vec3 lo, hi;
+        boxOf(entry.block, lo, hi);
+        if (holdsEye(lo, hi))
+          continue; // drawn above
+        uint32_t turned = 0;
+        for (int a = 0; a < 3; ++a)
+        {
+          const bool low = cam.parallel ? cam.rayDir[a] >= 0.0f : eye[a] <= lo[a] + margin[a];
+          const bool high = cam.parallel ? cam.rayDir[a] <= 0.0f : eye[a] >= hi[a] - margin[a];
+          turned |= uint32_t(low) << (2 * a) | uint32_t(high) << (2 * a + 1);
+        }
+        if ((turned & entry.faces) == 0)
+          continue;
+        // The least t: the eye's distance from the box, or along parallel rays the
+        // least depth of a corner (depthAlongRays); less a margin for the rays' rounding.
+        float t = glm::length(glm::max(glm::max(lo - eye, eye - hi), glm::vec3(0.0f)));
+        if (cam.parallel)
+          t = glm::dot(lo - eye, cam.depthAxis) +
+            glm::dot(glm::min((hi - lo) * cam.depthAxis, glm::vec3(0.0f)), glm::vec3(1.0f));
+        glm::ivec2 a, c;
+        screenBox(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);
+        if (a.x <= c.x && a.y <= c.y) // else off screen
+          keep({ a.x, a.y, c.x, c.y, std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f) });
+      }
+    });
+    return used.load();
+  };
+  size_t n = visit(rects.size());
+  if (n > rects.size())
+  {
+    rects.resize(n);
+    n = visit(n);
+  }
+  // Blocks that cover the whole screen (the eye's, or one with a corner behind its plane)
+  // are one t, the least of theirs, rather than rectangles. (The slots' order varies from
+  // run to run; the least t over a pixel's rectangles does not.)
+  float screenT = kFar;
+  size_t kept = 0;
+  for (size_t k = 0; k < n; ++k)
+  {
+    const FrontRect& r = rects[k];
+    if (r.x0 == 0 && r.y0 == 0 && r.x1 == w - 1 && r.y1 == h - 1)
+      screenT = std::min(screenT, r.t);
+    else
+      rects[kept++] = r;
+  }
+  // The rectangles listed by the bands of kBand rows they reach (a counting sort: `bands`
+  // holds the bands' starts, then the lists), so that each band, drawn by one thread,
+  // reads only its own.
+  constexpr int kBand = 8;
+  const int nBands = (h + kBand - 1) / kBand;
+  size_t entries = 0;
+  for (size_t k = 0; k < kept; ++k)
+    entries += size_t(rects[k].y1 / kBand - rects[k].y0 / kBand + 1);
+  bands.resize(size_t(nBands) + 1 + entries);
+  uint32_t* start = bands.data();
+  uint32_t* list = start + nBands + 1;
+  std::fill(start, list, 0u); // the lists are written whole below
+  for (size_t k = 0; k < kept; ++k)
+    for (int band = rects[k].y0 / kBand; band <= rects[k].y1 / kBand; ++band)
+      ++start[band + 1];
+  for (int band = 0; band < nBands; ++band)
+    start[band + 1] += start[band];
+  for (size_t k = 0; k < kept; ++k)
+    for (int band = rects[k].y0 / kBand; band <= rects[k].y1 / kBand; ++band)
+      list[start[band]++] = uint32_t(k);
+  // Each start has moved to its band's end, which is the next band's start.
+  for (int band = nBands; band > 0; --band)
+    start[band] = start[band - 1];
+  start[0] = 0;
+  tbb::parallel_for(tbb::blocked_range<int>(0, nBands), [&](const tbb::blocked_range<int>& range) {
+    for (int band = range.begin(); band != range.end(); ++band)
+    {
+      const int y0 = band * kBand, y1 = std::min(y0 + kBand, h);
+      std::fill(front + size_t(y0) * size_t(w), front + size_t(y1) * size_t(w), screenT);
+      for (uint32_t e = start[band]; e != start[band + 1]; ++e)
+      {
+        const FrontRect& r = rects[list[e]];
+        for (int y = std::max(r.y0, y0); y <= std::min(r.y1, y1 - 1); ++y)
+        {
+          float* row = front + size_t(y) * size_t(w);
+          for (int x = r.x0; x <= r.x1; ++x)
+            row[x] = std::min(row[x], r.t);
+        }
+      }
+    }
+  });
+  return true;
+}
+
 double sampleCost(const VolumeDesc& desc, int hits)
 {
   return visitVolume(desc, [&](auto vol) {
@@ -132,4 +294,4 @@ double sampleCost(const VolumeDesc& desc, int hits)
 // Seen from outside its library (the v3 copy is built with hidden visibility and a
 // version script that exports this table alone).
 extern "C" __attribute__((visibility("default"))) const pbvr::CpuKernels PBVR_CPU_KERNELS = { PBVR_CPU_KERNELS_CODE,
-  pbvr::renderTiles, pbvr::sampleCost };
+  pbvr::renderTiles, pbvr::sampleCost, pbvr::brickFronts };

@@ -1,5 +1,5 @@
-// The CPU backend's hot code (the tile loop around renderPixel, and the sample-cost
-// probe), compiled twice where the build allows: for the compiler's baseline, in
+// The CPU backend's hot code (the tile loop around renderPixel, the brick fronts and the
+// sample-cost probe), compiled twice where the build allows: for the compiler's baseline, in
 // pbvr_cpu, and for x86-64-v3 (AVX2, BMI2, ...), in the library pbvr_cpu_v3, which
 // exports nothing but its table. CpuRenderer picks a table at run time (CpuCode).
 //
@@ -62,6 +62,9 @@ struct CpuKernels
   void (*renderTiles)(const TileJob& job, int begin, int end, Totals& totals);
   /// sampleCostNs, as this copy's code samples.
   double (*sampleCostNs)(const VolumeDesc& desc, int hits);
+  /// brickFrontsOf, in this copy's code: it projects every block of the front shell.
+  bool (*brickFronts)(const FrameParams& p, const FrontBlocks& blocks, std::vector<FrontRect>& rects,
+    std::vector<uint32_t>& bands, float* front);
 };
 
 } // namespace pbvr

@@ -329,58 +329,65 @@ TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
   for (float& v : plateau)
     v = std::max(v, 10.0f);
   const VolumeDesc plateauVol = test::describe(plateau, s.dims);
-  for (const Case& k : cases)
+  // Each copy of the CPU code (CpuCode) computes them for the renderers that use it.
+  for (const CpuCode code : { CpuCode::Baseline, CpuCode::X86_64_V3 })
   {
-    const FrameRequest r = test::lookAtRequest(k.plateau ? plateauVol : s.vol, k.eye, k.target, 96, 96,
-      k.plateau ? 10.0 : s.radius, k.parallel);
-    VolumeBricks bricks;
-    View view;
-    FrameParams p;
-    FrameStatistics st;
-    ASSERT_EQ(prepareFrame(r, bricks, view, p, st), Status::Ok);
-    bricks.updateFrontShell(float(r.isovalue));
-    const FrontBlocks blocks = bricks.frontBlocks();
-    std::vector<FrontRect> rects;
-    std::vector<uint32_t> bands;
-    std::vector<float> front(size_t(r.width) * r.height, -1.0f);
-    ASSERT_TRUE(brickFrontsOf(p, blocks, rects, bands, front.data())) << k.name;
-    int rays = 0, raysMeeting = 0, skipping = 0;
-    for (int y = 0; y < r.height; ++y)
-      for (int x = 0; x < r.width; ++x)
-      {
-        const float f = front[size_t(y) * r.width + x];
-        ASSERT_GE(f, 0.0f) << k.name; // every pixel written
-        if (k.plateau)
-          ASSERT_EQ(f, 0.0f) << k.name;
-        const PixelRay pr = makePixelRay(p, s.vol.dims, x, y);
-        if (pr.span.empty())
-          continue;
-        ++rays;
-        Ray inBricks;
-        inBricks.origin = pr.ray.at(pr.span.t0) / float(kFrontBlock);
-        inBricks.dir = pr.ray.dir / float(kFrontBlock);
-        CellWalk walk;
-        walk.begin(inBricks, Interval{ 0.0f, pr.span.t1 - pr.span.t0 }, blocks.count);
-        glm::ivec3 b;
-        float u0, u1;
-        while (walk.next(b, u0, u1))
+    if (!cpuCodeRuns(code))
+      continue;
+    SCOPED_TRACE(toString(code));
+    for (const Case& k : cases)
+    {
+      const FrameRequest r = test::lookAtRequest(k.plateau ? plateauVol : s.vol, k.eye, k.target, 96, 96,
+        k.plateau ? 10.0 : s.radius, k.parallel);
+      VolumeBricks bricks;
+      View view;
+      FrameParams p;
+      FrameStatistics st;
+      ASSERT_EQ(prepareFrame(r, bricks, view, p, st), Status::Ok);
+      bricks.updateFrontShell(float(r.isovalue));
+      const FrontBlocks blocks = bricks.frontBlocks();
+      std::vector<FrontRect> rects;
+      std::vector<uint32_t> bands;
+      std::vector<float> front(size_t(r.width) * r.height, -1.0f);
+      ASSERT_TRUE(brickFrontsOf(p, blocks, rects, bands, front.data(), code)) << k.name;
+      int rays = 0, raysMeeting = 0, skipping = 0;
+      for (int y = 0; y < r.height; ++y)
+        for (int x = 0; x < r.width; ++x)
         {
-          const BrickRange& range = blocks.ranges[blocks.indexOf(b)];
-          if (!containsIso(range.min, range.max, float(r.isovalue)))
+          const float f = front[size_t(y) * r.width + x];
+          ASSERT_GE(f, 0.0f) << k.name; // every pixel written
+          if (k.plateau)
+            ASSERT_EQ(f, 0.0f) << k.name;
+          const PixelRay pr = makePixelRay(p, s.vol.dims, x, y);
+          if (pr.span.empty())
             continue;
-          ++raysMeeting;
-          ASSERT_LE(f, pr.span.t0 + u0) << k.name << ", pixel " << x << ", " << y;
-          skipping += f > pr.span.t0 + 1.0f;
-          break;
+          ++rays;
+          Ray inBricks;
+          inBricks.origin = pr.ray.at(pr.span.t0) / float(kFrontBlock);
+          inBricks.dir = pr.ray.dir / float(kFrontBlock);
+          CellWalk walk;
+          walk.begin(inBricks, Interval{ 0.0f, pr.span.t1 - pr.span.t0 }, blocks.count);
+          glm::ivec3 b;
+          float u0, u1;
+          while (walk.next(b, u0, u1))
+          {
+            const BrickRange& range = blocks.ranges[blocks.indexOf(b)];
+            if (!containsIso(range.min, range.max, float(r.isovalue)))
+              continue;
+            ++raysMeeting;
+            ASSERT_LE(f, pr.span.t0 + u0) << k.name << ", pixel " << x << ", " << y;
+            skipping += f > pr.span.t0 + 1.0f;
+            break;
+          }
         }
-      }
-    std::printf("[ figures  ] %s: %d rays in the box, %d meet a brick that may hold the surface, %d start a "
-                "voxel or more later\n",
-      k.name, rays, raysMeeting, skipping);
-    EXPECT_GT(raysMeeting, rays / 4) << k.name;
-    // Outside, the fronts skip the empty space around the sphere for most rays that meet it.
-    if (k.outside)
-      EXPECT_GT(skipping, raysMeeting / 2) << k.name;
+      std::printf("[ figures  ] %s, %s: %d rays in the box, %d meet a brick that may hold the surface, %d start a "
+                  "voxel or more later\n",
+        toString(code), k.name, rays, raysMeeting, skipping);
+      EXPECT_GT(raysMeeting, rays / 4) << k.name;
+      // Outside, the fronts skip the empty space around the sphere for most rays that meet it.
+      if (k.outside)
+        EXPECT_GT(skipping, raysMeeting / 2) << k.name;
+    }
   }
 }
 

@@ -240,8 +240,10 @@ void quietTilesOf(const float* t, int width, int height, int radius, uint8_t* hi
 /// almost on) the eye's plane covers the screen. Returns false, with `front` untouched,
 /// where the rays do not start at the eye (an unusual projection) or there is no shell for
 /// the isovalue, and the frame is then rendered without. `rects` and `bands` are scratch.
+/// `code` is the copy of the CPU code that computes them (CpuRenderer uses its own, code());
+/// it must run here (cpuCodeRuns), else the baseline's is used.
 bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<FrontRect>& rects,
-  std::vector<uint32_t>& bands, float* front);
+  std::vector<uint32_t>& bands, float* front, CpuCode code = bestCpuCode());
 
 /// Validation alone (also used by callers that want the message before rendering).
 Status validate(const FrameRequest& request);
