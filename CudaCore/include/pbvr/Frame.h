@@ -420,17 +420,24 @@ PBVR_HOSTDEV inline bool anyInStar(int width, int height, int x, int y, int radi
 
 /// The outputs of `count` missed pixels from index i on, in one row: traversal `kind`, the
 /// prediction `state` (kMissBox or kHitBoxMissSurface), transparent, far. One loop per
-/// buffer, so a run of such pixels is written as a fill.
+/// buffer, so a run of such pixels is written as a fill. The pointers are read once: a
+/// byte stored through `out`'s own pointers may alias `out`, so read in the loops, each
+/// was read again (and tested) after every byte, and a pixel's four bytes of colour were
+/// four stores instead of one.
 PBVR_HOSTDEV inline void writeMisses(const FrameBuffers& out, int64_t i, int count, TraversalKind kind, float state)
 {
-  for (int k = 0; out.traversal && k < count; ++k)
-    out.traversal[i + k] = uint8_t(kind);
-  for (int k = 0; out.predictionOut && k < count; ++k)
-    out.predictionOut[i + k] = state;
-  for (int k = 0; out.rgba && k < 4 * count; ++k)
-    out.rgba[4 * i + k] = 0;
-  for (int k = 0; out.depth && k < count; ++k)
-    out.depth[i + k] = 1.0f;
+  uint8_t* const traversal = out.traversal;
+  float* const prediction = out.predictionOut;
+  uint8_t* const rgba = out.rgba;
+  float* const depth = out.depth;
+  for (int k = 0; traversal && k < count; ++k)
+    traversal[i + k] = uint8_t(kind);
+  for (int k = 0; prediction && k < count; ++k)
+    prediction[i + k] = state;
+  for (int k = 0; rgba && k < 4 * count; ++k)
+    rgba[4 * i + k] = 0;
+  for (int k = 0; depth && k < count; ++k)
+    depth[i + k] = 1.0f;
 }
 
 /// Pixels that cannot see the box (most of a screen where the volume is small): no
