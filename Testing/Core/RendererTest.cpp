@@ -453,6 +453,45 @@ TEST(Renderer, BrickFrontsChangeNoFullFrameAndPredictedOnesWithinAHundredthOfAVo
   }
 }
 
+// Bricks that cannot hold the isovalue are never sampled, even at a ray's last point: with
+// an isovalue above the field's range no block may hold it, and full, sparse-only and
+// predicted frames take no sample and read no cell, with the brick fronts as without them.
+// (With them every ray's front lies past its span. Started there, a walk sampled its one
+// point: a sample a ray in the box that the walk over the bricks does not take.)
+TEST(Renderer, RaysWhoseFrontLiesPastTheirSpanTakeNoSample)
+{
+  const SphereScene s;
+  const double iso = 1000.0; // the field is a distance within the 64^3 box: at most 55
+  for (const bool fronts : { true, false })
+    for (const int mode : { 0, 1, 2 }) // full, sparse-only, predicted
+    {
+      CpuRenderer renderer(2);
+      renderer.brickFronts = fronts;
+      VolumeBricks bricks;
+      View view;
+      uint64_t samples = 0, cells = 0, hits = 0, inBox = 0;
+      for (int f = 0; f < 4; ++f)
+      {
+        FrameRequest r = s.request(2.0 * f);
+        r.isovalue = iso;
+        r.settings.predictionEnabled = mode == 2;
+        r.settings.sparseOnly = mode == 1;
+        FrameStatistics st;
+        ASSERT_EQ(renderer.render(r, bricks, view, st), Status::Ok);
+        samples += st.samples;
+        cells += st.cells;
+        hits += st.hits;
+        inBox += 96u * 96u - st.pixels[int(TraversalKind::None)];
+      }
+      SCOPED_TRACE(std::string(fronts ? "fronts, " : "no fronts, ") +
+        (mode == 0 ? "full" : mode == 1 ? "sparse-only" : "predicted"));
+      EXPECT_EQ(hits, 0u);
+      EXPECT_GT(inBox, 4u * 96u * 96u / 4); // the box fills much of the screen
+      EXPECT_EQ(samples, 0u);
+      EXPECT_EQ(cells, 0u);
+    }
+}
+
 TEST(Renderer, StatisticsAccountForEveryPixel)
 {
   const SphereScene s;

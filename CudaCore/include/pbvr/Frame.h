@@ -579,8 +579,16 @@ PBVR_FORCEINLINE PBVR_HOSTDEV PixelResult renderPixel(
     return res;
   }
   PixelRay pr = makePixelRay(p, vol.dims, x, y);
+  // A front at or past the span's end: no block that may hold the isovalue lies on the
+  // ray's visible part (brickFrontsOf; its margin puts a front before every such block),
+  // so the ray misses, and no search is made to find that out. Started at its end, a walk
+  // would still have sampled its one point.
+  bool frontMisses = false;
   if (p.brickFront && !pr.span.empty())
+  {
+    frontMisses = p.brickFront[i] >= pr.span.t1;
     pr.span.t0 = minf(maxf(pr.span.t0, p.brickFront[i]), pr.span.t1);
+  }
   res.kind = chooseTraversal(predictionState(predicted), !pr.span.empty(), p.fullFrame);
   if (res.kind != TraversalKind::None && res.kind != TraversalKind::Full)
   {
@@ -596,9 +604,14 @@ PBVR_FORCEINLINE PBVR_HOSTDEV PixelResult renderPixel(
   if (s.sparseOnly && res.kind != TraversalKind::None)
     res.kind = TraversalKind::Sparse;
 
+  // A lost hit is retraversed (predictedHitSearch): where the fronts say it misses, the
+  // pixel is counted as the search it would have had.
+  if (frontMisses && res.kind == TraversalKind::Local && s.retraverseLostHits)
+    res.kind = TraversalKind::Full;
+
   const Real iso = Real(p.isovalue);
   TraversalResult hit;
-  switch (res.kind)
+  switch (frontMisses ? TraversalKind::None : res.kind)
   {
     case TraversalKind::Full:
       hit = fullTraversal(vol, pr.ray, pr.span, iso, s.intersectionMode, res.counters, &grid);
