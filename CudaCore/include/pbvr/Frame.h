@@ -298,7 +298,7 @@ PBVR_HOSTDEV inline PixelRay viewRay(const FrameParams& p, int x, int y)
   return r;
 }
 
-PBVR_HOSTDEV inline PixelRay makePixelRay(const FrameParams& p, glm::ivec3 dims, int x, int y)
+PBVR_FORCEINLINE PBVR_HOSTDEV PixelRay makePixelRay(const FrameParams& p, glm::ivec3 dims, int x, int y)
 {
   PixelRay r = viewRay(p, x, y);
   float tFar = r.span.t1;
