@@ -115,3 +115,6 @@ add_subdirectory(Plugin)
 # ExternalData only requires that one be named.
 set(ExternalData_OBJECT_STORES "${CMAKE_BINARY_DIR}/ExternalData/Objects")
 ExternalData_Add_Target(pbvr-data)
+
+# Developer tools (Tools/): the core driver.
+add_subdirectory(Tools)
