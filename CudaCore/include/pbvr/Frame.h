@@ -581,8 +581,9 @@ PBVR_FORCEINLINE PBVR_HOSTDEV PixelResult renderPixel(
   PixelRay pr = makePixelRay(p, vol.dims, x, y);
   // A front at or past the span's end: no block that may hold the isovalue lies on the
   // ray's visible part (brickFrontsOf; its margin puts a front before every such block),
-  // so the ray misses, and no search is made to find that out. Started at its end, a walk
-  // would still have sampled its one point.
+  // so the ray misses, and no search is made to find that out (the pixel keeps the
+  // traversal it was given, in the statistics). Started at its end, a walk would still
+  // have sampled its one point.
   bool frontMisses = false;
   if (p.brickFront && !pr.span.empty())
   {
@@ -603,11 +604,6 @@ PBVR_FORCEINLINE PBVR_HOSTDEV PixelResult renderPixel(
   }
   if (s.sparseOnly && res.kind != TraversalKind::None)
     res.kind = TraversalKind::Sparse;
-
-  // A lost hit is retraversed (predictedHitSearch): where the fronts say it misses, the
-  // pixel is counted as the search it would have had.
-  if (frontMisses && res.kind == TraversalKind::Local && s.retraverseLostHits)
-    res.kind = TraversalKind::Full;
 
   const Real iso = Real(p.isovalue);
   TraversalResult hit;
