@@ -68,7 +68,8 @@ double firstInUnit(std::initializer_list<double> roots)
 // has an ulp of 7.6e-6; 2e-5 allows a few). Brackets come from random rays through a
 // smooth field, of widths 0.5 to 4 voxels, each holding exactly one root (checked at
 // 1/512 voxel); t* is found in double by dense sampling + 60 bisections. Each iteration
-// takes one sample.
+// takes one sample. Given the step of the walk that made a bracket, bisection stops at the
+// bound a full step's bracket would have.
 TEST(Refinement, BisectionConvergesWithinHalvedBracket)
 {
   const glm::ivec3 dims(48, 40, 44);
@@ -135,6 +136,19 @@ TEST(Refinement, BisectionConvergesWithinHalvedBracket)
         ASSERT_LE(err, bound + eps) << "n " << n << " bracket [" << ta << ", " << tb << "] t* " << tStar;
         worstRatio = std::fmax(worstRatio, err / bound);
         worstErr[n] = std::fmax(worstErr[n], err);
+        // Cut short from a walk's step 2^j w: the bracket is refined to the step's bound,
+        // step / 2^n, in n - j samples (one more where rounding leaves its width a hair
+        // above the bound), and no further.
+        for (int j = 1; j <= 3; ++j)
+        {
+          const float step = w * float(1 << j);
+          TraversalCounters cut;
+          const float tc = refineBisection(view, ray, Bracket<float>{ ta, tb, fa, fb }, iso, n, cut, step);
+          const uint32_t least = uint32_t(std::max(0, n - j));
+          EXPECT_GE(cut.samples, least) << "n " << n << " j " << j;
+          EXPECT_LE(cut.samples, least + 1) << "n " << n << " j " << j;
+          ASSERT_LE(std::fabs(tc - tStar), double(step) / double(1 << n) + eps) << "n " << n << " j " << j;
+        }
       }
     }
   }

@@ -65,12 +65,17 @@ struct Bracket
 /// root of the trilinear field along the ray. The near half is tested first, so where it
 /// changes sign its root is kept over one in the far half (two roots inside one half
 /// cancel and are not seen: a bracket is no finer than its step).
+/// With `step` > 0, the step of the walk the bracket comes from, bisection stops once the
+/// sub-bracket is no wider than step / 2^n, what a full step's bracket is refined to: a
+/// bracket that a brick's end or a walk's pivot cut short needs fewer samples for the
+/// same bound on the error.
 template <class V>
-PBVR_HOSTDEV float refineBisection(
-  const V& vol, const Ray& ray, Bracket<typename V::Real> b, typename V::Real iso, int iterations, TraversalCounters& n)
+PBVR_HOSTDEV float refineBisection(const V& vol, const Ray& ray, Bracket<typename V::Real> b, typename V::Real iso,
+  int iterations, TraversalCounters& n, float step = 0.0f)
 {
   using Real = typename V::Real;
-  for (int i = 0; i < iterations; ++i)
+  const float width = step / float(1u << iterations); // exact: iterations <= 30 (validate)
+  for (int i = 0; i < iterations && b.tb - b.ta > width; ++i)
   {
     const float tm = 0.5f * (b.ta + b.tb);
     const Real fm = vol.sample(ray.at(tm)) - iso;
@@ -492,7 +497,7 @@ PBVR_HOSTDEV TraversalResult firstCrossing(SparseWalk<V>& walk, const V& vol, co
   Bracket<typename V::Real> b;
   while (walk.step(vol, grid, ray, iso, b, n))
     if (containsIso(b.fa, b.fb, typename V::Real(0)))
-      return { refineBisection(vol, ray, b, iso, refineIterations, n), true };
+      return { refineBisection(vol, ray, b, iso, refineIterations, n, walk.dt), true };
   return {};
 }
 
@@ -596,6 +601,7 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
   bool fwdBegun = false, firstRound = true, shared = false;
   Real fAtTp = Real(0);
   Bracket<Real> found;
+  float foundStep = 0.0f; // the step of the walk that found it
   bool hasFound = false;
   while (!hasFound && (!back.done || !fwdBegun || !fwd.done))
   {
@@ -611,6 +617,7 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
     if (backStepped && containsIso(bb.fa, bb.fb, Real(0)))
     {
       found = bb;
+      foundStep = back.dt;
       hasFound = true;
       continue;
     }
@@ -624,19 +631,21 @@ PBVR_HOSTDEV TraversalResult localTraversal(const V& vol, const BrickGrid& grid,
     if (fwd.step(vol, grid, ray, iso, bf, n) && containsIso(bf.fa, bf.fb, Real(0)))
     {
       found = bf;
+      foundStep = fwd.dt;
       hasFound = true;
       const float reach = tp - (bf.tb - tp);
       while (!back.done && back.t > reach)
         if (back.step(vol, grid, ray, iso, bb, n) && containsIso(bb.fa, bb.fb, Real(0)))
         {
           found = bb;
+          foundStep = back.dt;
           break;
         }
     }
   }
   if (!hasFound)
     return {};
-  return { refineBisection(vol, ray, found, iso, refineIterations, n), true };
+  return { refineBisection(vol, ray, found, iso, refineIterations, n, foundStep), true };
 }
 
 } // namespace pbvr
