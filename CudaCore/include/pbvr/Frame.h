@@ -460,7 +460,7 @@ PBVR_HOSTDEV inline int quietTilesAcross(int pixels)
 /// was predicted to hit, and no opaque geometry lies there. In a quiet tile (a square
 /// around the pixel that holds its star has no hit) the star is not read: the answer is
 /// the same, for a byte instead of 8 reads per pixel of radius.
-PBVR_HOSTDEV inline bool keepsMiss(const FrameParams& p, const float* predictionIn, int x, int y, int64_t i)
+PBVR_FORCEINLINE PBVR_HOSTDEV bool keepsMiss(const FrameParams& p, const float* predictionIn, int x, int y, int64_t i)
 {
   const int r = p.motionRadius;
   const float* t = predictionIn;
