@@ -186,34 +186,50 @@ void reproject(const FrameParams& now, const float* in, float* out)
 void quietTilesOf(const float* t, int w, int h, int radius, uint8_t* hit, uint8_t* quiet)
 {
   const int T = kQuietTile, tx = quietTilesAcross(w), ty = quietTilesAcross(h);
-  std::fill(hit, hit + size_t(tx) * size_t(ty), uint8_t(0));
-  for (int y = 0; y < h; ++y)
-  {
-    const float* row = t + size_t(y) * size_t(w);
-    uint8_t* tiles = hit + size_t(y / T) * size_t(tx);
-    for (int x0 = 0; x0 < w; x0 += T)
+  // By rows of tiles, in parallel (a predicted frame's only pass over every pixel that
+  // is not the render's). A whole tile's row of pixels is tested in a loop of fixed
+  // length, which the compiler makes vector code; as one loop to the tile's end it was
+  // 11 instructions a pixel.
+  tbb::parallel_for(tbb::blocked_range<int>(0, ty), [&](const tbb::blocked_range<int>& range) {
+    for (int j = range.begin(); j != range.end(); ++j)
     {
-      bool any = false;
-      for (int x = x0; x < std::min(x0 + T, w); ++x)
-        any |= row[x] >= 0.0f;
-      tiles[x0 / T] |= uint8_t(any);
+      uint8_t* tiles = hit + size_t(j) * size_t(tx);
+      std::fill(tiles, tiles + tx, uint8_t(0));
+      for (int y = j * T; y < std::min(h, j * T + T); ++y)
+      {
+        const float* row = t + size_t(y) * size_t(w);
+        for (int i = 0; i < tx; ++i)
+        {
+          const float* px = row + size_t(i) * size_t(T);
+          bool any = false;
+          if (i * T + T <= w)
+            for (int k = 0; k < T; ++k)
+              any |= px[k] >= 0.0f;
+          else
+            for (int k = 0; k < w - i * T; ++k)
+              any |= px[k] >= 0.0f;
+          tiles[i] |= uint8_t(any);
+        }
+      }
     }
-  }
+  });
   // A tile is quiet when no tile that the square of half-side `radius` around any of its
   // pixels reaches holds a hit (the star of keepsMiss lies inside that square).
-  for (int j = 0; j < ty; ++j)
-  {
-    const int b0 = std::max(0, j * T - radius) / T, b1 = std::min(h - 1, j * T + T - 1 + radius) / T;
-    for (int i = 0; i < tx; ++i)
+  tbb::parallel_for(tbb::blocked_range<int>(0, ty), [&](const tbb::blocked_range<int>& range) {
+    for (int j = range.begin(); j != range.end(); ++j)
     {
-      const int a0 = std::max(0, i * T - radius) / T, a1 = std::min(w - 1, i * T + T - 1 + radius) / T;
-      bool any = false;
-      for (int b = b0; b <= b1 && !any; ++b)
-        for (int a = a0; a <= a1; ++a)
-          any |= bool(hit[size_t(b) * size_t(tx) + size_t(a)]);
-      quiet[size_t(j) * size_t(tx) + size_t(i)] = uint8_t(!any);
+      const int b0 = std::max(0, j * T - radius) / T, b1 = std::min(h - 1, j * T + T - 1 + radius) / T;
+      for (int i = 0; i < tx; ++i)
+      {
+        const int a0 = std::max(0, i * T - radius) / T, a1 = std::min(w - 1, i * T + T - 1 + radius) / T;
+        bool any = false;
+        for (int b = b0; b <= b1 && !any; ++b)
+          for (int a = a0; a <= a1; ++a)
+            any |= bool(hit[size_t(b) * size_t(tx) + size_t(a)]);
+        quiet[size_t(j) * size_t(tx) + size_t(i)] = uint8_t(!any);
+      }
     }
-  }
+  });
 }
 
 bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<FrontRect>& rects,
@@ -381,8 +397,14 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
     try
     {
       view.quietTiles.resize(2 * tiles);
-      quietTilesOf(out.predictionIn, r.width, r.height, params.motionRadius, view.quietTiles.data(),
-        view.quietTiles.data() + tiles);
+      auto pass = [&] {
+        quietTilesOf(out.predictionIn, r.width, r.height, params.motionRadius, view.quietTiles.data(),
+          view.quietTiles.data() + tiles);
+      };
+      if (threads_ > 0)
+        tbb::task_arena(threads_).execute(pass);
+      else
+        pass();
       params.quietTiles = view.quietTiles.data() + tiles;
     }
     catch (const std::bad_alloc&)
