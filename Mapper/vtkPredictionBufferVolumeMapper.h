@@ -191,8 +191,9 @@ public:
   ///@}
 
   ///@{
-  /// Bisection iterations after sparse or local traversal brackets the surface
-  /// (default 3): each halves the depth error bound; a final linear solve follows.
+  /// Bisection iterations after sparse or local traversal brackets the surface with a
+  /// full step (default 3): each halves the depth error bound; a final linear solve
+  /// follows. A bracket cut short by a brick's face is bisected only to the same width.
   vtkSetClampMacro(RefinementIterations, int, 0, 30);
   vtkGetMacro(RefinementIterations, int);
   ///@}

@@ -247,8 +247,9 @@
                          default_values="3">
         <IntRangeDomain name="range" min="0" max="20" />
         <Documentation>
-          Bisection steps after sparse or local traversal brackets the surface; each
-          halves the depth error bound at the cost of one sample per pixel.
+          Bisection steps after sparse or local traversal brackets the surface with a
+          full step; each halves the depth error bound at the cost of one sample per
+          pixel. A bracket cut short by a brick's face is bisected only to the same width.
         </Documentation>
       </IntVectorProperty>
 
