@@ -250,8 +250,9 @@ public:
   /// error, before the first frame.
   double MeasureSampleCost(int hits = 200000);
 
-  /// The fewest samples a hit costs with the current settings: its bracket (2), the
-  /// refinement's RefinementIterations and the gradient's 6 or 12 (NormalOrder).
+  /// The samples a hit costs with the current settings: its bracket (2), the
+  /// refinement's RefinementIterations and the gradient's 6 or 12 (NormalOrder). A
+  /// bracket cut short by a brick's face takes fewer bisections.
   int GetMinimumSamplesPerHit();
 
   /// True when this build has the CUDA backend and a CUDA device is present.

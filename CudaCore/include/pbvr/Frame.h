@@ -83,8 +83,9 @@ struct TraversalSettings
   Predictor predictor = Predictor::Adaptive;
 };
 
-/// The fewest samples a hit costs with these settings: the two ends of its bracket, the
-/// refinement's bisections and the gradient (the benchmark's limit_ratio counts these).
+/// The samples a hit costs with these settings: the two ends of its bracket, the
+/// refinement's bisections and the gradient (the benchmark's limit_ratio counts these,
+/// the floor). A bracket cut short by a brick's face takes fewer bisections.
 inline int minimumHitSamples(const TraversalSettings& s)
 {
   return 2 + s.refinementIterations + VolumeView<float>::gradientSamples(s.normalOrder);
