@@ -54,6 +54,17 @@ const CpuKernels& kernelsOf(CpuCode code)
   return pbvrCpuKernelsBaseline;
 }
 
+/// Runs `pass` (which may use TBB) in an arena of `threads` threads, or in the default
+/// one (every core) where `threads` is 0.
+template <class Pass>
+void inArena(int threads, Pass&& pass)
+{
+  if (threads > 0)
+    tbb::task_arena(threads).execute(pass);
+  else
+    pass();
+}
+
 } // namespace
 
 bool cpuCodeRuns(CpuCode code)
@@ -383,10 +394,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
     auto pass = [&] {
       reproject(params, out.predictionIn, view.reprojected.data());
     };
-    if (threads_ > 0)
-      tbb::task_arena(threads_).execute(pass);
-    else
-      pass();
+    inArena(threads_, pass);
     out.predictionIn = view.reprojected.data();
   }
   if (!params.fullFrame && params.motionRadius > 0 && params.settings.keepMisses && !params.opaqueDepth)
@@ -400,10 +408,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
         quietTilesOf(out.predictionIn, r.width, r.height, params.motionRadius, view.quietTiles.data(),
           view.quietTiles.data() + tiles);
       };
-      if (threads_ > 0)
-        tbb::task_arena(threads_).execute(pass);
-      else
-        pass();
+      inArena(threads_, pass);
       params.quietTiles = view.quietTiles.data() + tiles;
     }
     catch (const std::bad_alloc&)
@@ -420,10 +425,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
       auto pass = [&] {
         made = kernels.brickFronts(params, bricks.frontBlocks(), view.frontRects, view.frontBands, view.brickFront.data());
       };
-      if (threads_ > 0)
-        tbb::task_arena(threads_).execute(pass);
-      else
-        pass();
+      inArena(threads_, pass);
       params.brickFront = made ? view.brickFront.data() : nullptr;
     }
     catch (const std::bad_alloc&)
@@ -449,13 +451,7 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
     local.addTo(totals.local());
   };
   const tbb::blocked_range<int> all(0, tilesX * tilesY);
-  if (threads_ > 0)
-  {
-    tbb::task_arena arena(threads_);
-    arena.execute([&] { tbb::parallel_for(all, body); });
-  }
-  else
-    tbb::parallel_for(all, body);
+  inArena(threads_, [&] { tbb::parallel_for(all, body); });
 
   // Integer sums: the same totals whatever the order the tiles finished in.
   totals.combine_each([&](const Totals& t) { t.addTo(stats); });
