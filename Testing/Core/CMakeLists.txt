@@ -22,6 +22,15 @@ target_link_libraries(pbvrCoreTests PRIVATE pbvr::cpu GTest::gtest GTest::gtest_
 target_include_directories(pbvrCoreTests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(pbvrCoreTests TEST_PREFIX "core." DISCOVERY_TIMEOUT 60)
 
+# The x86-64-v3 copy's vector sampling against the scalar one (SampleLanesTest.cpp), in
+# an executable of its own: its two files must share no inline function (SampleLanesV3.cpp).
+if(PBVR_HAVE_CPU_V3)
+  add_executable(pbvrSampleLanesTests SampleLanesTest.cpp SampleLanesV3.cpp)
+  set_source_files_properties(SampleLanesV3.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64-v3")
+  target_link_libraries(pbvrSampleLanesTests PRIVATE pbvr::core GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(pbvrSampleLanesTests TEST_PREFIX "core." DISCOVERY_TIMEOUT 60)
+endif()
+
 # The CUDA backend against the CPU backend (CudaRendererTest.cpp). Plain C++: it links
 # pbvr::cuda, the renderer or its "not built" stub. Without a device every rendering test
 # is skipped with the reason (gtest_discover_tests marks "[  SKIPPED ]" as ctest's

@@ -6,6 +6,19 @@
 
 #include "pbvr/Config.h"
 
+#include <cstring>
+#include <type_traits>
+
+// The x86-64-v3 copy of the CPU code (CpuKernels.h) samples a cell's corners four lanes
+// at a time (VolumeView::sampleLanes). Elsewhere (the baseline copy, CUDA) samples are
+// scalar.
+#if defined(__AVX2__) && defined(__FMA__) && !defined(__CUDA_ARCH__)
+#include <immintrin.h>
+#define PBVR_SAMPLE_LANES 1
+#else
+#define PBVR_SAMPLE_LANES 0
+#endif
+
 namespace pbvr
 {
 
@@ -174,14 +187,148 @@ struct VolumeView
   /// Trilinear sample at index-space point p with clamp addressing.
   PBVR_FORCEINLINE PBVR_HOSTDEV Real sample(glm::vec3 p) const
   {
+#if PBVR_SAMPLE_LANES
+    if constexpr (kLanes)
+      if (cornerSteps.x == 1)
+        return sampleLanes(p);
+#endif
+    return sampleScalar(p);
+  }
+
+  /// sample, one corner at a time: the definition that sampleLanes follows.
+  PBVR_FORCEINLINE PBVR_HOSTDEV Real sampleScalar(glm::vec3 p) const
+  {
+    glm::ivec3 c;
+    const glm::vec3 f = locate(p, c);
+    Real v[8];
+    cellCorners(c, v);
+    return trilinear(v, f);
+  }
+
+  /// The cell c that sample reads at point p (clamped into the volume) and p's position
+  /// in it, in [0, 1]^3.
+  PBVR_FORCEINLINE PBVR_HOSTDEV glm::vec3 locate(glm::vec3 p, glm::ivec3& c) const
+  {
     const glm::vec3 q = { clampf(p.x, 0.0f, upper.x), clampf(p.y, 0.0f, upper.y), clampf(p.z, 0.0f, upper.z) };
     // q >= 0, so truncation is floor (floorf is a library call on x86-64 without SSE4.1),
     // and q <= dims - 1, so only the last voxel plane needs the cell below it: cellOf(q).
-    const glm::ivec3 c = { glm::min(int(q.x), lastCell.x), glm::min(int(q.y), lastCell.y), glm::min(int(q.z), lastCell.z) };
-    Real v[8];
-    cellCorners(c, v);
-    return trilinear(v, glm::min(q - glm::vec3(c), glm::vec3(1.0f)));
+    c = { glm::min(int(q.x), lastCell.x), glm::min(int(q.y), lastCell.y), glm::min(int(q.z), lastCell.z) };
+    return glm::min(q - glm::vec3(c), glm::vec3(1.0f));
   }
+
+#if PBVR_SAMPLE_LANES
+  /// The scalar types sampleLanes reads: widened to float in vector registers. (Unsigned
+  /// 32-bit values and doubles have no such widening; they are sampled one corner at a time.)
+  static constexpr bool kLanes = std::is_same_v<Real, float> && !std::is_same_v<T, uint32_t>;
+
+  /// sampleScalar with the corners in vector registers: with packed x (cornerSteps.x ==
+  /// 1) a corner's x neighbour is the next element, so the 8 corners are 4 loads of 2,
+  /// widened 4 at a time, where the scalar code spent most of a sample's instructions
+  /// on 8 loads and 8 conversions. trilinear's operations are the same, in the same order
+  /// and with the same roundings, so the two agree to the bit
+  /// (core.Volume.SampleLanesMatchScalarForEachType).
+  PBVR_FORCEINLINE Real sampleLanes(glm::vec3 p) const
+  {
+    glm::ivec3 c;
+    const glm::vec3 f = locate(p, c);
+    const T* base = data + (int64_t(c.x) + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z); // strides.x is 1
+    const int64_t dy = cornerSteps.y, dz = cornerSteps.z;
+    // Corners 0-3 (z = 0) and 4-7 (z = 1), x fastest.
+    const __m128 a = cornerQuad(base, dy), b = cornerQuad(base + dz, dy);
+    return trilinearLanes(a, b, f);
+  }
+
+  /// trilinear of the values a (corners 0-3) and b (4-7). Each lerp a + (b - a) t is
+  /// written as trilinear writes it, a multiply and an add, which the compiler contracts
+  /// into one fused multiply-add exactly where it contracts trilinear's (with -O2 and up).
+  PBVR_FORCEINLINE static float trilinearLanes(__m128 a, __m128 b, glm::vec3 f)
+  {
+    auto lerp = [](__m128 u, __m128 v, __m128 t) { return _mm_add_ps(_mm_mul_ps(_mm_sub_ps(v, u), t), u); };
+    // x00 x10 x01 x11, then y0 y1, then the value.
+    const __m128 lo = _mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)); // corners 0 2 4 6
+    const __m128 hi = _mm_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1)); // corners 1 3 5 7
+    const __m128 x = lerp(lo, hi, _mm_set1_ps(f.x));
+    const __m128 y = lerp(_mm_shuffle_ps(x, x, _MM_SHUFFLE(2, 0, 2, 0)), _mm_shuffle_ps(x, x, _MM_SHUFFLE(3, 1, 3, 1)),
+      _mm_set1_ps(f.y));
+    return _mm_cvtss_f32(lerp(y, _mm_movehdup_ps(y), _mm_set1_ps(f.z)));
+  }
+
+  /// gradientScalar<2> inside the faces (insideFaces<1>), with packed x, in vector
+  /// registers: 16 loads instead of 32. Each axis' 8 differences are the scalar code's, of
+  /// the same values in the same order, and go through the same interpolation
+  /// (trilinearLanes), so the gradient is the same to the bit.
+  PBVR_FORCEINLINE glm::vec3 gradientLanes(glm::vec3 p) const
+  {
+    const glm::ivec3 c(int(p.x), int(p.y), int(p.z));
+    const glm::vec3 f = p - glm::vec3(c);
+    const T* base = address(c);
+    const int64_t dy = strides.y, dz = strides.z;
+    const __m128 a = cornerQuad(base, dy), b = cornerQuad(base + dz, dy); // the cell's corners
+    // x: each row's 4 voxels x - 1 .. x + 2; the differences x+1 - (x-1) and x+2 - x.
+    auto alongX = [&](const T* row0, const T* row1) {
+      const __m128 r0 = rowOf4(row0 - 1), r1 = rowOf4(row1 - 1);
+      return _mm_sub_ps(_mm_shuffle_ps(r0, r1, _MM_SHUFFLE(3, 2, 3, 2)), _mm_shuffle_ps(r0, r1, _MM_SHUFFLE(1, 0, 1, 0)));
+    };
+    // y: rows y - 1 and y + 2 (m); the differences y+1 - (y-1) and y+2 - y.
+    auto alongY = [&](__m128 own, const T* p) {
+      const __m128 m = cornerQuad(p - dy, 3 * dy);
+      return _mm_sub_ps(_mm_shuffle_ps(own, m, _MM_SHUFFLE(3, 2, 3, 2)), _mm_shuffle_ps(m, own, _MM_SHUFFLE(1, 0, 1, 0)));
+    };
+    const float gx = trilinearLanes(alongX(base, base + dy), alongX(base + dz, base + dy + dz), f);
+    const float gy = trilinearLanes(alongY(a, base), alongY(b, base + dz), f);
+    const float gz = trilinearLanes(
+      _mm_sub_ps(b, cornerQuad(base - dz, dy)), _mm_sub_ps(cornerQuad(base + 2 * dz, dy), a), f);
+    return { centralDifference(gx, 0.0f, 2) / spacing.x, centralDifference(gy, 0.0f, 2) / spacing.y,
+      centralDifference(gz, 0.0f, 2) / spacing.z };
+  }
+
+  /// The values at p .. p + 3 as floats.
+  PBVR_FORCEINLINE static __m128 rowOf4(const T* p)
+  {
+    if constexpr (sizeof(T) == 1)
+    {
+      const __m128i v = _mm_loadu_si32(p);
+      return _mm_cvtepi32_ps(std::is_signed_v<T> ? _mm_cvtepi8_epi32(v) : _mm_cvtepu8_epi32(v));
+    }
+    else if constexpr (sizeof(T) == 2)
+    {
+      const __m128i v = _mm_loadu_si64(p);
+      return _mm_cvtepi32_ps(std::is_signed_v<T> ? _mm_cvtepi16_epi32(v) : _mm_cvtepu16_epi32(v));
+    }
+    else if constexpr (std::is_same_v<T, float>)
+      return _mm_loadu_ps(p);
+    else
+      return _mm_cvtepi32_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+  }
+
+  /// The values at p, p + 1, p + dy and p + dy + 1 as floats.
+  PBVR_FORCEINLINE static __m128 cornerQuad(const T* p, int64_t dy)
+  {
+    if constexpr (sizeof(T) == 1)
+    {
+      uint16_t r0, r1;
+      std::memcpy(&r0, p, 2);
+      std::memcpy(&r1, p + dy, 2);
+      const __m128i v = _mm_insert_epi16(_mm_cvtsi32_si128(r0), r1, 1);
+      return _mm_cvtepi32_ps(std::is_signed_v<T> ? _mm_cvtepi8_epi32(v) : _mm_cvtepu8_epi32(v));
+    }
+    else if constexpr (sizeof(T) == 2)
+    {
+      const __m128i v = _mm_unpacklo_epi32(_mm_loadu_si32(p), _mm_loadu_si32(p + dy));
+      return _mm_cvtepi32_ps(std::is_signed_v<T> ? _mm_cvtepi16_epi32(v) : _mm_cvtepu16_epi32(v));
+    }
+    else
+    {
+      const __m128i v = _mm_unpacklo_epi64(_mm_loadu_si64(p), _mm_loadu_si64(p + dy));
+      if constexpr (std::is_same_v<T, float>)
+        return _mm_castsi128_ps(v);
+      else
+        return _mm_cvtepi32_ps(v);
+    }
+  }
+#else
+  static constexpr bool kLanes = false;
+#endif
 
   /// Gradient in physical units (per unit of spacing) at index-space point p, by central
   /// differences of O(h^2) (6 samples) or O(h^4) (12 samples), h = one voxel (Appendix A.2).
@@ -194,13 +341,33 @@ struct VolumeView
   template <int order>
   PBVR_HOSTDEV glm::vec<3, Real> gradientOf(glm::vec3 p) const
   {
+#if PBVR_SAMPLE_LANES
+    if constexpr (kLanes && order == 2)
+      if (cornerSteps.x == 1 && insideFaces<1>(p))
+        return gradientLanes(p);
+#endif
+    return gradientScalar<order>(p);
+  }
+
+  /// Whether every sample of a gradient at p, up to r voxels from it, lies inside the
+  /// volume, unclamped.
+  template <int r>
+  PBVR_FORCEINLINE PBVR_HOSTDEV bool insideFaces(glm::vec3 p) const
+  {
+    return p.x >= float(r) && p.y >= float(r) && p.z >= float(r) && p.x < float(dims.x - 1 - r) &&
+      p.y < float(dims.y - 1 - r) && p.z < float(dims.z - 1 - r);
+  }
+
+  /// gradientOf one corner at a time: the definition that gradientLanes follows.
+  template <int order>
+  PBVR_HOSTDEV glm::vec<3, Real> gradientScalar(glm::vec3 p) const
+  {
     constexpr int r = order == 4 ? 2 : 1; // the farthest sample from p, in voxels
     // Away from the faces, where no sample is clamped, the samples p +- k e lie in the cells
     // c +- k e of p's cell c, at p's own fraction f. The interpolant is linear in the corner
     // values, so each axis' difference of samples is one interpolation of the corners'
     // differences: 3 interpolations instead of 6 or 12.
-    if (p.x >= float(r) && p.y >= float(r) && p.z >= float(r) && p.x < float(dims.x - 1 - r) &&
-      p.y < float(dims.y - 1 - r) && p.z < float(dims.z - 1 - r))
+    if (insideFaces<r>(p))
     {
       const glm::ivec3 c(int(p.x), int(p.y), int(p.z));
       const glm::vec3 f = p - glm::vec3(c);

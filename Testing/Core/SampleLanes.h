@@ -1,0 +1,18 @@
+// The x86-64-v3 sampling and gradient (VolumeView::sampleLanes, gradientLanes) checked
+// against sampleScalar and gradientScalar, in
+// SampleLanesV3.cpp, which is compiled for x86-64-v3.
+#pragma once
+
+#include <cstdint>
+
+struct LanesCheck
+{
+  int64_t points = 0, lanes = 0, mismatches = 0;
+  /// Points where a gradient's samples all lie inside the volume; of them, in lanes.
+  int64_t gradients = 0, gradientLanes = 0, gradientMismatches = 0;
+};
+
+/// Scalar type 0..5: int8, uint8, int16, uint16, int32, float; `packed` false puts each
+/// value at every other element (a component of a 2-component array).
+LanesCheck sampleLanesAgainstScalar(int type, bool packed);
+LanesCheck sampleLanesOnThinVolume();

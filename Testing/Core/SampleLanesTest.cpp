@@ -1,0 +1,48 @@
+// core.Volume.SampleLanes*: the v3 copy's vector sampling and gradient agree with the scalar
+// ones to the bit, so the two copies' frames differ only by fused multiply-adds (CpuKernels.h).
+// This file is built for the baseline and runs the checks only where the processor can.
+#include "SampleLanes.h"
+
+#include <gtest/gtest.h>
+
+namespace
+{
+
+bool canRun()
+{
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
+
+TEST(Volume, SampleLanesMatchScalarForEachType)
+{
+  if (!canRun())
+    GTEST_SKIP() << "this processor has no AVX2 and FMA";
+  for (int type = 0; type < 6; ++type)
+  {
+    const LanesCheck packed = sampleLanesAgainstScalar(type, true);
+    EXPECT_EQ(packed.lanes, packed.points) << "type " << type; // every point took the vector path
+    EXPECT_EQ(packed.mismatches, 0) << "type " << type << " of " << packed.points;
+    EXPECT_GT(packed.gradients, packed.points / 8) << "type " << type;
+    EXPECT_EQ(packed.gradientLanes, packed.gradients) << "type " << type;
+    EXPECT_EQ(packed.gradientMismatches, 0) << "type " << type << " of " << packed.gradients;
+  }
+}
+
+TEST(Volume, SampleLanesLeaveStridedAndThinVolumesAgreeing)
+{
+  if (!canRun())
+    GTEST_SKIP() << "this processor has no AVX2 and FMA";
+  for (int type = 0; type < 6; ++type)
+  {
+    const LanesCheck strided = sampleLanesAgainstScalar(type, false);
+    EXPECT_EQ(strided.lanes, 0) << "type " << type; // x not packed: one corner at a time
+    EXPECT_EQ(strided.mismatches, 0) << "type " << type;
+    EXPECT_EQ(strided.gradientLanes, 0) << "type " << type;
+    EXPECT_EQ(strided.gradientMismatches, 0) << "type " << type;
+  }
+  const LanesCheck thin = sampleLanesOnThinVolume();
+  EXPECT_EQ(thin.lanes, thin.points);
+  EXPECT_EQ(thin.mismatches, 0);
+}
+
+} // namespace

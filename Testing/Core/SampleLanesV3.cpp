@@ -1,0 +1,93 @@
+// Compiled for x86-64-v3 (Testing/Core/CMakeLists.txt), where VolumeView::sample reads a
+// cell's corners in vector registers (sampleLanes). Only plain functions leave this file:
+// the executable's other file, built for the baseline, must not share an inline function
+// with it, or the linker could keep this file's AVX2 copy for both.
+#include "SampleLanes.h"
+
+#include "pbvr/Volume.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
+
+#if !PBVR_SAMPLE_LANES
+#error "this file must be compiled with AVX2 and FMA"
+#endif
+
+namespace
+{
+
+using namespace pbvr;
+
+// Values over T's whole range (a float's within +-1e6), at points inside, on the faces and
+// edges, outside the box, and NaN: sampleLanes against sampleScalar and gradientLanes
+// against gradientScalar<2>, to the bit.
+template <class T>
+LanesCheck check(glm::ivec3 dims, int64_t xStride, unsigned seed)
+{
+  std::mt19937 rng(seed);
+  const int64_t n = int64_t(dims.x) * dims.y * dims.z;
+  std::vector<T> data(size_t(n * xStride));
+  for (T& v : data)
+  {
+    if constexpr (std::is_floating_point_v<T>)
+      v = std::uniform_real_distribution<T>(-1e6f, 1e6f)(rng);
+    else
+      v = T(std::uniform_int_distribution<long long>(std::numeric_limits<T>::lowest(), std::numeric_limits<T>::max())(rng));
+  }
+  VolumeDesc d;
+  d.type = std::is_same_v<T, float> ? ScalarType::Float32 : std::is_same_v<T, int32_t> ? ScalarType::Int32
+    : std::is_same_v<T, uint16_t> ? ScalarType::UInt16 : std::is_same_v<T, int16_t> ? ScalarType::Int16
+    : std::is_same_v<T, uint8_t> ? ScalarType::UInt8 : ScalarType::Int8;
+  d.data = data.data();
+  d.dims = dims;
+  d.spacing = { 0.7f, 1.3f, 2.1f };
+  d.strides = { xStride, xStride * dims.x, xStride * dims.x * dims.y };
+  const VolumeView<T> vol(d);
+  const glm::vec3 hi(dims - 1);
+  std::uniform_real_distribution<float> u(-0.25f, 1.25f);
+  LanesCheck r;
+  for (int k = 0; k < 20000; ++k)
+  {
+    glm::vec3 p(u(rng) * hi.x, u(rng) * hi.y, u(rng) * hi.z);
+    if (k % 7 == 0) // on a voxel, a face or an edge of the box
+      p = glm::round(p);
+    if (k % 101 == 0)
+      p[k % 3] = std::numeric_limits<float>::quiet_NaN();
+    const float a = vol.sample(p), b = vol.sampleScalar(p);
+    ++r.points;
+    r.lanes += vol.cornerSteps.x == 1;
+    r.mismatches += std::memcmp(&a, &b, sizeof a) != 0;
+    const glm::vec3 g = vol.template gradientOf<2>(p), h = vol.template gradientScalar<2>(p);
+    const bool inside = vol.template insideFaces<1>(p);
+    r.gradients += inside;
+    r.gradientLanes += inside && vol.cornerSteps.x == 1;
+    r.gradientMismatches += std::memcmp(&g, &h, sizeof g) != 0;
+  }
+  return r;
+}
+
+} // namespace
+
+LanesCheck sampleLanesAgainstScalar(int type, bool packed)
+{
+  const glm::ivec3 dims(17, 12, 10);
+  const int64_t xs = packed ? 1 : 2;
+  switch (type)
+  {
+    case 0: return check<int8_t>(dims, xs, 1);
+    case 1: return check<uint8_t>(dims, xs, 2);
+    case 2: return check<int16_t>(dims, xs, 3);
+    case 3: return check<uint16_t>(dims, xs, 4);
+    case 4: return check<int32_t>(dims, xs, 5);
+    default: return check<float>(dims, xs, 6);
+  }
+}
+
+LanesCheck sampleLanesOnThinVolume()
+{
+  // One voxel thick in y and z: their corner steps are 0 (the cell repeats its voxel).
+  return check<int16_t>(glm::ivec3(9, 1, 1), 1, 7);
+}
