@@ -8,6 +8,8 @@
 struct LanesCheck
 {
   int64_t points = 0, lanes = 0, mismatches = 0;
+  /// Samples farther than 1e-5 of the type's range from a weighted sum in double.
+  int64_t offReference = 0;
   /// Points where a gradient's samples all lie inside the volume; of them, in lanes.
   int64_t gradients = 0, gradientLanes = 0, gradientMismatches = 0;
 };

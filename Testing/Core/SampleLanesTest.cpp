@@ -22,6 +22,7 @@ TEST(Volume, SampleLanesMatchScalarForEachType)
     const LanesCheck packed = sampleLanesAgainstScalar(type, true);
     EXPECT_EQ(packed.lanes, packed.points) << "type " << type; // every point took the vector path
     EXPECT_EQ(packed.mismatches, 0) << "type " << type << " of " << packed.points;
+    EXPECT_EQ(packed.offReference, 0) << "type " << type;
     EXPECT_GT(packed.gradients, packed.points / 8) << "type " << type;
     EXPECT_EQ(packed.gradientLanes, packed.gradients) << "type " << type;
     EXPECT_EQ(packed.gradientMismatches, 0) << "type " << type << " of " << packed.gradients;
@@ -37,12 +38,14 @@ TEST(Volume, SampleLanesLeaveStridedAndThinVolumesAgreeing)
     const LanesCheck strided = sampleLanesAgainstScalar(type, false);
     EXPECT_EQ(strided.lanes, 0) << "type " << type; // x not packed: one corner at a time
     EXPECT_EQ(strided.mismatches, 0) << "type " << type;
+    EXPECT_EQ(strided.offReference, 0) << "type " << type;
     EXPECT_EQ(strided.gradientLanes, 0) << "type " << type;
     EXPECT_EQ(strided.gradientMismatches, 0) << "type " << type;
   }
   const LanesCheck thin = sampleLanesOnThinVolume();
   EXPECT_EQ(thin.lanes, thin.points);
   EXPECT_EQ(thin.mismatches, 0);
+  EXPECT_EQ(thin.offReference, 0);
 }
 
 } // namespace

@@ -6,6 +6,7 @@
 
 #include "pbvr/Volume.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -20,6 +21,31 @@ namespace
 {
 
 using namespace pbvr;
+
+// Trilinear interpolation at p, clamped into the volume, in double.
+template <class T>
+double reference(const std::vector<T>& data, glm::ivec3 dims, int64_t xStride, glm::vec3 p)
+{
+  if (std::isnan(p.x) || std::isnan(p.y) || std::isnan(p.z))
+    p = glm::vec3(std::isnan(p.x) ? 0.0f : p.x, std::isnan(p.y) ? 0.0f : p.y, std::isnan(p.z) ? 0.0f : p.z);
+  double sum = 0.0;
+  int c[3];
+  double f[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const double q = std::clamp(double(p[a]), 0.0, double(dims[a] - 1));
+    c[a] = std::min(int(q), std::max(dims[a] - 2, 0));
+    f[a] = q - c[a];
+  }
+  for (int k = 0; k < 8; ++k)
+  {
+    const int i = std::min(c[0] + (k & 1), dims.x - 1), j = std::min(c[1] + (k >> 1 & 1), dims.y - 1),
+              l = std::min(c[2] + (k >> 2), dims.z - 1);
+    const double w = ((k & 1) ? f[0] : 1 - f[0]) * ((k >> 1 & 1) ? f[1] : 1 - f[1]) * ((k >> 2) ? f[2] : 1 - f[2]);
+    sum += w * double(data[size_t(xStride * (i + int64_t(dims.x) * (j + int64_t(dims.y) * l)))]);
+  }
+  return sum;
+}
 
 // Values over T's whole range (a float's within +-1e6), at points inside, on the faces and
 // edges, outside the box, and NaN: sampleLanes against sampleScalar and gradientLanes
@@ -47,6 +73,7 @@ LanesCheck check(glm::ivec3 dims, int64_t xStride, unsigned seed)
   d.strides = { xStride, xStride * dims.x, xStride * dims.x * dims.y };
   const VolumeView<T> vol(d);
   const glm::vec3 hi(dims - 1);
+  const double range = std::is_floating_point_v<T> ? 2e6 : double(std::numeric_limits<T>::max()) - double(std::numeric_limits<T>::lowest());
   std::uniform_real_distribution<float> u(-0.25f, 1.25f);
   LanesCheck r;
   for (int k = 0; k < 20000; ++k)
@@ -60,6 +87,9 @@ LanesCheck check(glm::ivec3 dims, int64_t xStride, unsigned seed)
     ++r.points;
     r.lanes += vol.cornerSteps.x == 1;
     r.mismatches += std::memcmp(&a, &b, sizeof a) != 0;
+    // sampleScalar reads its corners as sampleLanes does (cellCorners); both against the
+    // weighted sum of the 8 voxels, read here one by one.
+    r.offReference += !(std::fabs(double(a) - reference(data, dims, xStride, p)) <= 1e-5 * range);
     const glm::vec3 g = vol.template gradientOf<2>(p), h = vol.template gradientScalar<2>(p);
     const bool inside = vol.template insideFaces<1>(p);
     r.gradients += inside;

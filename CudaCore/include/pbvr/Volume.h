@@ -167,9 +167,20 @@ struct VolumeView
     o[7] = dx + dy + dz;
   }
 
-  /// The 8 corner values of cell c, a cell of the volume (0 <= c < cellCount()).
+  /// The 8 corner values of cell c, a cell of the volume (0 <= c < cellCount()). In the
+  /// x86-64-v3 copy, with packed x, read as sampleLanes reads them (cornerQuad).
   PBVR_FORCEINLINE PBVR_HOSTDEV void cellCorners(glm::ivec3 c, Real v[8]) const
   {
+#if PBVR_SAMPLE_LANES
+    if constexpr (kLanes)
+      if (cornerSteps.x == 1)
+      {
+        const T* p = data + (int64_t(c.x) + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z); // strides.x is 1
+        _mm_storeu_ps(v, cornerQuad(p, cornerSteps.y));
+        _mm_storeu_ps(v + 4, cornerQuad(p + cornerSteps.z, cornerSteps.y));
+        return;
+      }
+#endif
     const T* p = address(c);
     int64_t o[8];
     cornerOffsets(o);
