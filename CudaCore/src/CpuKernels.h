@@ -6,7 +6,9 @@
 // Both copies are built from the same sources. The v3 copy contracts a * b + c into fused
 // multiply-adds (one rounding instead of two), so its frames differ from the baseline's in
 // the last bits, as the CUDA backend's do; the CpuCode tests hold the two copies to the
-// limits of CPU against CUDA (BackendAgreement.h).
+// limits of CPU against CUDA (BackendAgreement.h). It also reads a cell's corners into
+// vector registers (VolumeView::sampleLanes, gradientLanes), which changes no bit of its
+// own frames (core.Volume.SampleLanes*).
 #pragma once
 
 #include "pbvr/Frame.h"
