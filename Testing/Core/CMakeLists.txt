@@ -29,6 +29,8 @@ if(PBVR_HAVE_CPU_V3)
   set_source_files_properties(SampleLanesV3.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64-v3")
   target_link_libraries(pbvrSampleLanesTests PRIVATE pbvr::core GTest::gtest GTest::gtest_main)
   gtest_discover_tests(pbvrSampleLanesTests TEST_PREFIX "core." DISCOVERY_TIMEOUT 60)
+  # Built with the core tests, so that ./pbvr test --sanitize, which builds those, runs it.
+  add_dependencies(pbvrCoreTests pbvrSampleLanesTests)
 endif()
 
 # The CUDA backend against the CPU backend (CudaRendererTest.cpp). Plain C++: it links
