@@ -1,6 +1,6 @@
 // The x86-64-v3 sampling and gradient (VolumeView::sampleLanes, gradientLanes) checked
-// against sampleScalar and gradientScalar, in
-// SampleLanesV3.cpp, which is compiled for x86-64-v3.
+// against sampleScalar and gradientScalar, in SampleLanesV3.cpp, which is compiled for
+// x86-64-v3.
 #pragma once
 
 #include <cstdint>

@@ -1,7 +1,7 @@
 // Compiled for x86-64-v3 (Testing/Core/CMakeLists.txt), where VolumeView::sample reads a
 // cell's corners in vector registers (sampleLanes). Only plain functions leave this file:
-// the executable's other file, built for the baseline, must not share an inline function
-// with it, or the linker could keep this file's AVX2 copy for both.
+// the executable's other file, built for the baseline, must not use the core's inline
+// functions, or the linker could keep this file's AVX2 copy of them for both.
 #include "SampleLanes.h"
 
 #include "pbvr/Volume.h"

@@ -175,7 +175,7 @@ struct VolumeView
     if constexpr (kLanes)
       if (cornerSteps.x == 1)
       {
-        const T* p = data + (int64_t(c.x) + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z); // strides.x is 1
+        const T* p = packedAddress(c);
         _mm_storeu_ps(v, cornerQuad(p, cornerSteps.y));
         _mm_storeu_ps(v + 4, cornerQuad(p + cornerSteps.z, cornerSteps.y));
         return;
@@ -242,7 +242,7 @@ struct VolumeView
   {
     glm::ivec3 c;
     const glm::vec3 f = locate(p, c);
-    const T* base = data + (int64_t(c.x) + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z); // strides.x is 1
+    const T* base = packedAddress(c);
     const int64_t dy = cornerSteps.y, dz = cornerSteps.z;
     // Corners 0-3 (z = 0) and 4-7 (z = 1), x fastest.
     const __m128 a = cornerQuad(base, dy), b = cornerQuad(base + dz, dy);
@@ -272,7 +272,7 @@ struct VolumeView
   {
     const glm::ivec3 c(int(p.x), int(p.y), int(p.z));
     const glm::vec3 f = p - glm::vec3(c);
-    const T* base = address(c);
+    const T* base = packedAddress(c);
     const int64_t dy = strides.y, dz = strides.z;
     const __m128 a = cornerQuad(base, dy), b = cornerQuad(base + dz, dy); // the cell's corners
     // x: each row's 4 voxels x - 1 .. x + 2; the differences x+1 - (x-1) and x+2 - x.
@@ -291,6 +291,12 @@ struct VolumeView
       _mm_sub_ps(b, cornerQuad(base - dz, dy)), _mm_sub_ps(cornerQuad(base + 2 * dz, dy), a), f);
     return { centralDifference(gx, 0.0f, 2) / spacing.x, centralDifference(gy, 0.0f, 2) / spacing.y,
       centralDifference(gz, 0.0f, 2) / spacing.z };
+  }
+
+  /// address(c) where x is packed (strides.x == 1): one multiplication fewer.
+  PBVR_FORCEINLINE const T* packedAddress(glm::ivec3 c) const
+  {
+    return data + (int64_t(c.x) + int64_t(c.y) * strides.y + int64_t(c.z) * strides.z);
   }
 
   /// The values at p .. p + 3 as floats.
