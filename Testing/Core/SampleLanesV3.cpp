@@ -4,9 +4,8 @@
 // functions, or the linker could keep this file's AVX2 copy of them for both.
 #include "SampleLanes.h"
 
-#include "pbvr/Volume.h"
+#include "TestFields.h"
 
-#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -22,31 +21,6 @@ namespace
 
 using namespace pbvr;
 
-// Trilinear interpolation at p, clamped into the volume, in double.
-template <class T>
-double reference(const std::vector<T>& data, glm::ivec3 dims, int64_t xStride, glm::vec3 p)
-{
-  if (std::isnan(p.x) || std::isnan(p.y) || std::isnan(p.z))
-    p = glm::vec3(std::isnan(p.x) ? 0.0f : p.x, std::isnan(p.y) ? 0.0f : p.y, std::isnan(p.z) ? 0.0f : p.z);
-  double sum = 0.0;
-  int c[3];
-  double f[3];
-  for (int a = 0; a < 3; ++a)
-  {
-    const double q = std::clamp(double(p[a]), 0.0, double(dims[a] - 1));
-    c[a] = std::min(int(q), std::max(dims[a] - 2, 0));
-    f[a] = q - c[a];
-  }
-  for (int k = 0; k < 8; ++k)
-  {
-    const int i = std::min(c[0] + (k & 1), dims.x - 1), j = std::min(c[1] + (k >> 1 & 1), dims.y - 1),
-              l = std::min(c[2] + (k >> 2), dims.z - 1);
-    const double w = ((k & 1) ? f[0] : 1 - f[0]) * ((k >> 1 & 1) ? f[1] : 1 - f[1]) * ((k >> 2) ? f[2] : 1 - f[2]);
-    sum += w * double(data[size_t(xStride * (i + int64_t(dims.x) * (j + int64_t(dims.y) * l)))]);
-  }
-  return sum;
-}
-
 // Values over T's whole range (a float's within +-1e6), at points inside, on the faces and
 // edges, outside the box, and NaN: sampleLanes against sampleScalar and gradientLanes
 // against gradientScalar<2>, to the bit.
@@ -55,7 +29,8 @@ LanesCheck check(glm::ivec3 dims, int64_t xStride, unsigned seed)
 {
   std::mt19937 rng(seed);
   const int64_t n = int64_t(dims.x) * dims.y * dims.z;
-  std::vector<T> data(size_t(n * xStride));
+  // Every element random; the volume's values are every xStride-th (`values`, packed).
+  std::vector<T> data(size_t(n * xStride)), values(static_cast<size_t>(n));
   for (T& v : data)
   {
     if constexpr (std::is_floating_point_v<T>)
@@ -63,13 +38,9 @@ LanesCheck check(glm::ivec3 dims, int64_t xStride, unsigned seed)
     else
       v = T(std::uniform_int_distribution<long long>(std::numeric_limits<T>::lowest(), std::numeric_limits<T>::max())(rng));
   }
-  VolumeDesc d;
-  d.type = std::is_same_v<T, float> ? ScalarType::Float32 : std::is_same_v<T, int32_t> ? ScalarType::Int32
-    : std::is_same_v<T, uint16_t> ? ScalarType::UInt16 : std::is_same_v<T, int16_t> ? ScalarType::Int16
-    : std::is_same_v<T, uint8_t> ? ScalarType::UInt8 : ScalarType::Int8;
-  d.data = data.data();
-  d.dims = dims;
-  d.spacing = { 0.7f, 1.3f, 2.1f };
+  for (int64_t i = 0; i < n; ++i)
+    values[size_t(i)] = data[size_t(i * xStride)];
+  VolumeDesc d = test::describe(data, dims, { 0.7f, 1.3f, 2.1f });
   d.strides = { xStride, xStride * dims.x, xStride * dims.x * dims.y };
   const VolumeView<T> vol(d);
   const glm::vec3 hi(dims - 1);
@@ -89,7 +60,7 @@ LanesCheck check(glm::ivec3 dims, int64_t xStride, unsigned seed)
     r.mismatches += std::memcmp(&a, &b, sizeof a) != 0;
     // sampleScalar reads its corners as sampleLanes does (cellCorners); both against the
     // weighted sum of the 8 voxels, read here one by one.
-    r.offReference += !(std::fabs(double(a) - reference(data, dims, xStride, p)) <= 1e-5 * range);
+    r.offReference += !(std::fabs(double(a) - test::referenceTrilinear(values, dims, glm::dvec3(p))) <= 1e-5 * range);
     const glm::vec3 g = vol.template gradientOf<2>(p), h = vol.template gradientScalar<2>(p);
     const bool inside = vol.template insideFaces<1>(p);
     r.gradients += inside;

@@ -206,7 +206,8 @@ struct VolumeView
     return sampleScalar(p);
   }
 
-  /// sample, one corner at a time: the definition that sampleLanes follows.
+  /// sample as `trilinear` of the corners' array: the definition that sampleLanes follows.
+  /// (In the v3 copy cellCorners reads the array as sampleLanes reads its corners.)
   PBVR_FORCEINLINE PBVR_HOSTDEV Real sampleScalar(glm::vec3 p) const
   {
     glm::ivec3 c;
@@ -303,19 +304,11 @@ struct VolumeView
   PBVR_FORCEINLINE static __m128 rowOf4(const T* p)
   {
     if constexpr (sizeof(T) == 1)
-    {
-      const __m128i v = _mm_loadu_si32(p);
-      return _mm_cvtepi32_ps(std::is_signed_v<T> ? _mm_cvtepi8_epi32(v) : _mm_cvtepu8_epi32(v));
-    }
+      return toFloats(_mm_loadu_si32(p));
     else if constexpr (sizeof(T) == 2)
-    {
-      const __m128i v = _mm_loadu_si64(p);
-      return _mm_cvtepi32_ps(std::is_signed_v<T> ? _mm_cvtepi16_epi32(v) : _mm_cvtepu16_epi32(v));
-    }
-    else if constexpr (std::is_same_v<T, float>)
-      return _mm_loadu_ps(p);
+      return toFloats(_mm_loadu_si64(p));
     else
-      return _mm_cvtepi32_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+      return toFloats(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
   }
 
   /// The values at p, p + 1, p + dy and p + dy + 1 as floats.
@@ -326,22 +319,25 @@ struct VolumeView
       uint16_t r0, r1;
       std::memcpy(&r0, p, 2);
       std::memcpy(&r1, p + dy, 2);
-      const __m128i v = _mm_insert_epi16(_mm_cvtsi32_si128(r0), r1, 1);
-      return _mm_cvtepi32_ps(std::is_signed_v<T> ? _mm_cvtepi8_epi32(v) : _mm_cvtepu8_epi32(v));
+      return toFloats(_mm_insert_epi16(_mm_cvtsi32_si128(r0), r1, 1));
     }
     else if constexpr (sizeof(T) == 2)
-    {
-      const __m128i v = _mm_unpacklo_epi32(_mm_loadu_si32(p), _mm_loadu_si32(p + dy));
-      return _mm_cvtepi32_ps(std::is_signed_v<T> ? _mm_cvtepi16_epi32(v) : _mm_cvtepu16_epi32(v));
-    }
+      return toFloats(_mm_unpacklo_epi32(_mm_loadu_si32(p), _mm_loadu_si32(p + dy)));
     else
-    {
-      const __m128i v = _mm_unpacklo_epi64(_mm_loadu_si64(p), _mm_loadu_si64(p + dy));
-      if constexpr (std::is_same_v<T, float>)
-        return _mm_castsi128_ps(v);
-      else
-        return _mm_cvtepi32_ps(v);
-    }
+      return toFloats(_mm_unpacklo_epi64(_mm_loadu_si64(p), _mm_loadu_si64(p + dy)));
+  }
+
+  /// The 4 values of type T at the start of v, as floats (T's own conversion to float).
+  PBVR_FORCEINLINE static __m128 toFloats(__m128i v)
+  {
+    if constexpr (std::is_same_v<T, float>)
+      return _mm_castsi128_ps(v);
+    else if constexpr (sizeof(T) == 1)
+      return _mm_cvtepi32_ps(std::is_signed_v<T> ? _mm_cvtepi8_epi32(v) : _mm_cvtepu8_epi32(v));
+    else if constexpr (sizeof(T) == 2)
+      return _mm_cvtepi32_ps(std::is_signed_v<T> ? _mm_cvtepi16_epi32(v) : _mm_cvtepu16_epi32(v));
+    else
+      return _mm_cvtepi32_ps(v); // int32
   }
 #else
   static constexpr bool kLanes = false;
