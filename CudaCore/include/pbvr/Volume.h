@@ -266,7 +266,7 @@ struct VolumeView
   }
 
   /// gradientScalar<2> inside the faces (insideFaces<1>), with packed x, in vector
-  /// registers: 16 loads instead of 32. Each axis' 8 differences are the scalar code's, of
+  /// registers: 12 loads instead of 32. Each axis' 8 differences are the scalar code's, of
   /// the same values in the same order, and go through the same interpolation
   /// (trilinearLanes), so the gradient is the same to the bit.
   PBVR_FORCEINLINE glm::vec3 gradientLanes(glm::vec3 p) const
@@ -275,10 +275,13 @@ struct VolumeView
     const glm::vec3 f = p - glm::vec3(c);
     const T* base = packedAddress(c);
     const int64_t dy = strides.y, dz = strides.z;
-    const __m128 a = cornerQuad(base, dy), b = cornerQuad(base + dz, dy); // the cell's corners
-    // x: each row's 4 voxels x - 1 .. x + 2; the differences x+1 - (x-1) and x+2 - x.
-    auto alongX = [&](const T* row0, const T* row1) {
-      const __m128 r0 = rowOf4(row0 - 1), r1 = rowOf4(row1 - 1);
+    // The 4 rows (y, z) of the cell, each's 4 voxels x - 1 .. x + 2; the cell's own corners
+    // are the middle two of each (a: z = 0, b: z = 1), and along x the differences are
+    // x+1 - (x-1) and x+2 - x.
+    const __m128 r00 = rowOf4(base - 1), r10 = rowOf4(base + dy - 1), r01 = rowOf4(base + dz - 1),
+                 r11 = rowOf4(base + dy + dz - 1);
+    const __m128 a = _mm_shuffle_ps(r00, r10, _MM_SHUFFLE(2, 1, 2, 1)), b = _mm_shuffle_ps(r01, r11, _MM_SHUFFLE(2, 1, 2, 1));
+    auto alongX = [](__m128 r0, __m128 r1) {
       return _mm_sub_ps(_mm_shuffle_ps(r0, r1, _MM_SHUFFLE(3, 2, 3, 2)), _mm_shuffle_ps(r0, r1, _MM_SHUFFLE(1, 0, 1, 0)));
     };
     // y: rows y - 1 and y + 2 (m); the differences y+1 - (y-1) and y+2 - y.
@@ -286,7 +289,7 @@ struct VolumeView
       const __m128 m = cornerQuad(p - dy, 3 * dy);
       return _mm_sub_ps(_mm_shuffle_ps(own, m, _MM_SHUFFLE(3, 2, 3, 2)), _mm_shuffle_ps(m, own, _MM_SHUFFLE(1, 0, 1, 0)));
     };
-    const float gx = trilinearLanes(alongX(base, base + dy), alongX(base + dz, base + dy + dz), f);
+    const float gx = trilinearLanes(alongX(r00, r10), alongX(r01, r11), f);
     const float gy = trilinearLanes(alongY(a, base), alongY(b, base + dz), f);
     const float gz = trilinearLanes(
       _mm_sub_ps(b, cornerQuad(base - dz, dy)), _mm_sub_ps(cornerQuad(base + 2 * dz, dy), a), f);
