@@ -457,6 +457,7 @@ struct RecordingView
     return vol.sample(p);
   }
   void cellCorners(glm::ivec3 c, float v[8]) const { vol.cellCorners(c, v); }
+  void cellCorners(glm::ivec3 c, float v[8], float& lo, float& hi) const { vol.cellCorners(c, v, lo, hi); }
   glm::vec3 gradient(glm::vec3 p, int order) const { return vol.gradient(p, order); }
   static int gradientSamples(int order) { return VolumeView<float>::gradientSamples(order); }
 };

@@ -1,6 +1,6 @@
-// The x86-64-v3 sampling and gradient (VolumeView::sampleLanes, gradientLanes) checked
-// against sampleScalar and gradientScalar, in SampleLanesV3.cpp, which is compiled for
-// x86-64-v3.
+// The x86-64-v3 sampling, gradient and cell ranges (VolumeView::sampleLanes, gradientLanes,
+// cellCorners) checked against sampleScalar, gradientScalar and the voxels themselves, in
+// SampleLanesV3.cpp, which is compiled for x86-64-v3.
 #pragma once
 
 #include <cstdint>
@@ -12,6 +12,9 @@ struct LanesCheck
   int64_t offReference = 0;
   /// Points where a gradient's samples all lie inside the volume; of them, in lanes.
   int64_t gradients = 0, gradientLanes = 0, gradientMismatches = 0;
+  /// Cells whose corners and range (cellCorners with lo and hi) differ from the 8 voxels
+  /// read one by one, of `cells`.
+  int64_t cells = 0, rangeMismatches = 0;
 };
 
 /// Scalar type 0..5: int8, uint8, int16, uint16, int32, float; `packed` false puts each

@@ -1,5 +1,6 @@
-// core.Volume.SampleLanes*: the v3 copy's vector sampling and gradient agree with the scalar
-// ones to the bit, so the two copies' frames differ only by fused multiply-adds (CpuKernels.h).
+// core.Volume.SampleLanes*: the v3 copy's vector sampling, gradient and cell ranges agree
+// with the scalar ones to the bit, so the two copies' frames differ only by fused
+// multiply-adds (CpuKernels.h).
 // This file is built for the baseline and runs the checks only where the processor can.
 #include "SampleLanes.h"
 
@@ -26,6 +27,8 @@ TEST(Volume, SampleLanesMatchScalarForEachType)
     EXPECT_GT(packed.gradients, packed.points / 8) << "type " << type;
     EXPECT_EQ(packed.gradientLanes, packed.gradients) << "type " << type;
     EXPECT_EQ(packed.gradientMismatches, 0) << "type " << type << " of " << packed.gradients;
+    EXPECT_GT(packed.cells, 0) << "type " << type;
+    EXPECT_EQ(packed.rangeMismatches, 0) << "type " << type << " of " << packed.cells;
   }
 }
 
@@ -41,11 +44,14 @@ TEST(Volume, SampleLanesLeaveStridedAndThinVolumesAgreeing)
     EXPECT_EQ(strided.offReference, 0) << "type " << type;
     EXPECT_EQ(strided.gradientLanes, 0) << "type " << type;
     EXPECT_EQ(strided.gradientMismatches, 0) << "type " << type;
+    EXPECT_EQ(strided.rangeMismatches, 0) << "type " << type;
   }
   const LanesCheck thin = sampleLanesOnThinVolume();
   EXPECT_EQ(thin.lanes, thin.points);
   EXPECT_EQ(thin.mismatches, 0);
   EXPECT_EQ(thin.offReference, 0);
+  EXPECT_GT(thin.cells, 0);
+  EXPECT_EQ(thin.rangeMismatches, 0);
 }
 
 } // namespace

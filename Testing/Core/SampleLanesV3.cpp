@@ -6,6 +6,7 @@
 
 #include "TestFields.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -66,6 +67,30 @@ LanesCheck check(glm::ivec3 dims, int64_t xStride, unsigned seed)
     r.gradients += inside;
     r.gradientLanes += inside && vol.cornerSteps.x == 1;
     r.gradientMismatches += std::memcmp(&g, &h, sizeof g) != 0;
+  }
+  // Full traversal's cells: corners and range against the 8 voxels, read one by one (the
+  // values are finite, where the range is specified).
+  const glm::ivec3 cells = vol.cellCount();
+  std::mt19937 cellRng(seed + 100);
+  for (int k = 0; k < 4000; ++k)
+  {
+    glm::ivec3 c;
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::uniform_int_distribution<int>(0, cells[a] - 1)(cellRng);
+    float v[8], lo, hi;
+    vol.cellCorners(c, v, lo, hi);
+    float refLo = 0.0f, refHi = 0.0f;
+    bool same = true;
+    for (int i = 0; i < 8; ++i)
+    {
+      const glm::ivec3 q = glm::min(c + glm::ivec3(i & 1, (i >> 1) & 1, (i >> 2) & 1), dims - 1);
+      const float x = float(values[size_t(q.x + int64_t(dims.x) * (q.y + int64_t(dims.y) * q.z))]);
+      refLo = i == 0 ? x : std::min(refLo, x);
+      refHi = i == 0 ? x : std::max(refHi, x);
+      same = same && v[i] == x;
+    }
+    ++r.cells;
+    r.rangeMismatches += !(same && lo == refLo && hi == refHi);
   }
   return r;
 }

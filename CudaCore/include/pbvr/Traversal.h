@@ -320,15 +320,9 @@ PBVR_HOSTDEV TraversalResult fullTraversal(const V& vol, const Ray& ray, Interva
         continue;
       }
     }
-    Real c[8];
-    vol.cellCorners(cell, c);
+    Real c[8], lo, hi;
+    vol.cellCorners(cell, c, lo, hi);
     ++n.cells;
-    Real lo = c[0], hi = c[0];
-    for (int i = 1; i < 8; ++i)
-    {
-      lo = c[i] < lo ? c[i] : lo;
-      hi = c[i] > hi ? c[i] : hi;
-    }
     if (!containsIso(lo, hi, iso))
     {
       faceKnown = false;

@@ -188,6 +188,38 @@ struct VolumeView
       v[i] = Real(p[o[i]]);
   }
 
+  /// cellCorners, and the least and greatest of the 8 values: full traversal's test of a
+  /// cell's range. In the v3 copy they come from the registers the corners are read into,
+  /// not from 14 scalar comparisons. (With a NaN corner the range is unspecified: the
+  /// cell's solve finds no root in it either way.)
+  PBVR_FORCEINLINE PBVR_HOSTDEV void cellCorners(glm::ivec3 c, Real v[8], Real& lo, Real& hi) const
+  {
+#if PBVR_SAMPLE_LANES
+    if constexpr (kLanes)
+      if (cornerSteps.x == 1)
+      {
+        const T* p = packedAddress(c);
+        const __m128 a = cornerQuad(p, cornerSteps.y), b = cornerQuad(p + cornerSteps.z, cornerSteps.y);
+        _mm_storeu_ps(v, a);
+        _mm_storeu_ps(v + 4, b);
+        auto across = [](__m128 m, auto op) {
+          m = op(m, _mm_movehl_ps(m, m));
+          return _mm_cvtss_f32(op(m, _mm_movehdup_ps(m)));
+        };
+        lo = across(_mm_min_ps(a, b), [](__m128 x, __m128 y) { return _mm_min_ps(x, y); });
+        hi = across(_mm_max_ps(a, b), [](__m128 x, __m128 y) { return _mm_max_ps(x, y); });
+        return;
+      }
+#endif
+    cellCorners(c, v);
+    lo = hi = v[0];
+    for (int i = 1; i < 8; ++i)
+    {
+      lo = v[i] < lo ? v[i] : lo;
+      hi = v[i] > hi ? v[i] : hi;
+    }
+  }
+
   /// The cell that contains index-space point p, clamped into the volume.
   PBVR_HOSTDEV glm::ivec3 cellOf(glm::vec3 p) const
   {
