@@ -21,3 +21,13 @@ struct LanesCheck
 /// value at every other element (a component of a 2-component array).
 LanesCheck sampleLanesAgainstScalar(int type, bool packed);
 LanesCheck sampleLanesOnThinVolume();
+
+/// searchNeighbourDepths' choice among a pixel's 8 neighbours (nearestNearerNeighbourLanes)
+/// against the loop's (nearestNearerNeighbour), on random screens, at every pixel off the
+/// edges: `checked` pixels, `found` with a neighbour chosen, `lineExcluded` where the line
+/// test ruled out a nearer hit, `mismatches` whose results differ in any bit.
+struct NeighbourCheck
+{
+  int64_t checked = 0, found = 0, lineExcluded = 0, mismatches = 0;
+};
+NeighbourCheck neighbourLanesAgainstLoop();

@@ -54,4 +54,17 @@ TEST(Volume, SampleLanesLeaveStridedAndThinVolumesAgreeing)
   EXPECT_EQ(thin.rangeMismatches, 0);
 }
 
+// The neighbours' depths searched cell by cell (searchNeighbourDepths): the v3 copy chooses
+// the neighbour in vector registers, the same one as the loop of the other copies.
+TEST(Refresh, NeighbourLanesChooseTheLoopsNeighbour)
+{
+  if (!canRun())
+    GTEST_SKIP() << "this processor has no AVX2 and FMA";
+  const NeighbourCheck c = neighbourLanesAgainstLoop();
+  EXPECT_GT(c.checked, 10000);
+  EXPECT_GT(c.found, c.checked / 4);    // a neighbour is chosen often,
+  EXPECT_GT(c.lineExcluded, c.checked / 50); // and the line test rules one out often
+  EXPECT_EQ(c.mismatches, 0) << "of " << c.checked;
+}
+
 } // namespace

@@ -6,6 +6,8 @@
 
 #include "TestFields.h"
 
+#include "pbvr/Frame.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -116,4 +118,57 @@ LanesCheck sampleLanesOnThinVolume()
 {
   // One voxel thick in y and z: their corner steps are 0 (the cell repeats its voxel).
   return check<int16_t>(glm::ivec3(9, 1, 1), 1, 7);
+}
+
+NeighbourCheck neighbourLanesAgainstLoop()
+{
+  using namespace pbvr;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  NeighbourCheck r;
+  // Screens of 3 to 40 pixels a side: the row reads must stay on the screen at its edges.
+  for (const glm::ivec2 size : { glm::ivec2(3, 3), glm::ivec2(4, 3), glm::ivec2(9, 7), glm::ivec2(40, 31) })
+    for (int screen = 0; screen < 60; ++screen)
+    {
+      // Hits of a few depths (ties), misses' states, NaN.
+      std::vector<float> t(size_t(size.x) * size_t(size.y));
+      for (float& v : t)
+      {
+        const float c = u(rng);
+        v = c < 0.1f ? kHitBoxMissSurface
+          : c < 0.15f ? kMissBox
+          : c < 0.2f ? kNoInfo
+          : c < 0.23f ? std::numeric_limits<float>::quiet_NaN()
+          : c < 0.4f ? float(int(u(rng) * 4.0f)) * 2.5f
+          : u(rng) * 20.0f;
+      }
+      int64_t step[8];
+      starSteps(size.x, step);
+      for (int y = 1; y < size.y - 1; ++y)
+        for (int x = 1; x < size.x - 1; ++x)
+        {
+          const int64_t i = int64_t(y) * size.x + x;
+          // Some own depths put nearer (own - 1) or the line's edge (2 own - 1) on the
+          // hits' grid of 2.5, where < and <= differ.
+          const float c = u(rng);
+          const float own = c < 0.2f ? kFar
+            : c < 0.4f ? float(int(u(rng) * 4.0f)) * 2.5f + kNeighbourNearerVoxels
+            : c < 0.6f ? (float(int(u(rng) * 8.0f)) * 2.5f + kNeighbourNearerVoxels) * 0.5f
+            : u(rng) * 22.0f;
+          const float nearer = own - kNeighbourNearerVoxels, edge = 2.0f * own - kNeighbourNearerVoxels;
+          float tn[8];
+          for (int k = 0; k < 8; ++k)
+            tn[k] = t[size_t(i + step[k])];
+          const float loop = nearestNearerNeighbour(tn, nearer, edge);
+          const float lanes = nearestNearerNeighbourLanes(t.data(), i, size.x, nearer, edge);
+          float nearestHit = kFar;
+          for (const float v : tn)
+            nearestHit = v >= 0.0f && v < nearer && v < nearestHit ? v : nearestHit;
+          ++r.checked;
+          r.found += loop < kFar;
+          r.lineExcluded += loop != nearestHit;
+          r.mismatches += std::memcmp(&loop, &lanes, sizeof loop) != 0;
+        }
+    }
+  return r;
 }

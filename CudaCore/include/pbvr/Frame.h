@@ -507,6 +507,54 @@ PBVR_HOSTDEV inline int oppositeStar(int k)
   return k < 4 ? k ^ 1 : 11 - k;
 }
 
+/// neighbourCells' choice among the 8 neighbours' t, `tn` in starDirection's order: the
+/// least hit (t >= 0) nearer than `nearer` that the line through it and the opposite
+/// neighbour does not explain (that neighbour is no hit, or tq + to < `edge`); kFar where
+/// none is.
+PBVR_HOSTDEV inline float nearestNearerNeighbour(const float tn[8], float nearer, float edge)
+{
+  float nearest = kFar;
+  for (int k = 0; k < 8; ++k)
+  {
+    const float tq = tn[k];
+    if (!(tq >= 0.0f && tq < nearer && tq < nearest))
+      continue;
+    const float to = tn[oppositeStar(k)];
+    if (!(to >= 0.0f && tq + to >= edge))
+      nearest = tq;
+  }
+  return nearest;
+}
+
+#if PBVR_SAMPLE_LANES
+/// nearestNearerNeighbour of the pixel at index i of a screen `width` pixels wide, off
+/// the screen's edges, in vector registers (the x86-64-v3 copy): its three rows in three
+/// loads, starDirection's order by permutes, the tests on all 8 at once and the least by
+/// a reduction, instead of eight loads and a loop of branches. The same value: the tests
+/// are the loop's, and the least of the values does not depend on their order.
+PBVR_FORCEINLINE float nearestNearerNeighbourLanes(const float* t, int64_t i, int64_t width, float nearer, float edge)
+{
+  // Each row read from where its 4 values lie on the screen for every pixel off its edges.
+  const __m128 above = _mm_loadu_ps(t + i - width - 1); // -w-1, -w, -w+1, -w+2
+  const __m128 row = _mm_loadu_ps(t + i - 1);           // -1, 0, +1, +2
+  const __m128 below = _mm_loadu_ps(t + i + width - 2); // w-2, w-1, w, w+1
+  // starDirection's order: +1, -1, +w, -w, 1+w, 1-w, -1+w, -1-w.
+  const __m256 aboveRow = _mm256_set_m128(row, above), belowTwice = _mm256_set_m128(below, below);
+  const __m256 tn = _mm256_blend_ps(_mm256_permutevar8x32_ps(aboveRow, _mm256_setr_epi32(6, 4, 0, 1, 0, 2, 0, 0)),
+    _mm256_permutevar8x32_ps(belowTwice, _mm256_setr_epi32(0, 0, 2, 0, 3, 0, 1, 0)), 0x54); // +w, 1+w, -1+w from below
+  const __m256 to = _mm256_permutevar8x32_ps(tn, _mm256_setr_epi32(1, 0, 3, 2, 7, 6, 5, 4)); // oppositeStar
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256 nearerHit =
+    _mm256_and_ps(_mm256_cmp_ps(tn, zero, _CMP_GE_OQ), _mm256_cmp_ps(tn, _mm256_set1_ps(nearer), _CMP_LT_OQ));
+  const __m256 onLine = _mm256_and_ps(
+    _mm256_cmp_ps(to, zero, _CMP_GE_OQ), _mm256_cmp_ps(_mm256_add_ps(tn, to), _mm256_set1_ps(edge), _CMP_GE_OQ));
+  const __m256 v = _mm256_blendv_ps(_mm256_set1_ps(kFar), tn, _mm256_andnot_ps(onLine, nearerHit));
+  __m128 m = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+  return _mm_cvtss_f32(_mm_min_ss(m, _mm_movehdup_ps(m)));
+}
+#endif
+
 /// TraversalSettings::searchNeighbourDepths for pixel (x, y), predicted to hit at `own`
 /// (kFar for a searched miss): the part of its ray within a step of the nearest t that one
 /// of its eight neighbours was predicted to hit in front of it, more than
@@ -519,31 +567,32 @@ PBVR_HOSTDEV inline int oppositeStar(int k)
 /// and column alone).
 PBVR_HOSTDEV inline Interval neighbourCells(const FrameParams& p, const float* t, int x, int y, float own)
 {
-  // The eight neighbours are read once (a neighbour off the screen has no information).
-  float tn[8];
+  const float nearer = own - kNeighbourNearerVoxels, edge = 2.0f * own - kNeighbourNearerVoxels;
   const int64_t i = int64_t(y) * p.width + x;
+  float nearest;
   if (x > 0 && y > 0 && x < p.width - 1 && y < p.height - 1)
   {
+#if PBVR_SAMPLE_LANES
+    nearest = nearestNearerNeighbourLanes(t, i, p.width, nearer, edge);
+#else
+    float tn[8];
     int64_t step[8];
     starSteps(p.width, step);
     for (int k = 0; k < 8; ++k)
       tn[k] = t[i + step[k]];
+    nearest = nearestNearerNeighbour(tn, nearer, edge);
+#endif
   }
   else
+  {
+    // A neighbour off the screen has no information.
+    float tn[8];
     for (int k = 0; k < 8; ++k)
     {
       const glm::ivec2 q = glm::ivec2(x, y) + starDirection(k);
       tn[k] = q.x >= 0 && q.x < p.width && q.y >= 0 && q.y < p.height ? t[int64_t(q.y) * p.width + q.x] : kNoInfo;
     }
-  float nearest = kFar;
-  for (int k = 0; k < 8; ++k)
-  {
-    const float tq = tn[k];
-    if (!(tq >= 0.0f && tq < own - kNeighbourNearerVoxels && tq < nearest))
-      continue;
-    const float to = tn[oppositeStar(k)];
-    if (!(to >= 0.0f && tq + to >= 2.0f * own - kNeighbourNearerVoxels))
-      nearest = tq;
+    nearest = nearestNearerNeighbour(tn, nearer, edge);
   }
   if (!(nearest < kFar))
     return {};
