@@ -531,8 +531,10 @@ PBVR_HOSTDEV inline float nearestNearerNeighbour(const float tn[8], float nearer
 /// the screen's edges, in vector registers (the x86-64-v3 copy): its three rows in three
 /// loads, starDirection's order by permutes, the tests on all 8 at once and the least by
 /// a reduction, instead of eight loads and a loop of branches. The same value: the tests
-/// are the loop's, and the least of the values does not depend on their order.
-PBVR_FORCEINLINE float nearestNearerNeighbourLanes(const float* t, int64_t i, int64_t width, float nearer, float edge)
+/// are the loop's, and the least of the values does not depend on their order. Kept out
+/// of line: inlined, it made the pixel loop's code for every other pixel longer (the
+/// isovalue preview, which never calls it, 0.9 % more instructions).
+PBVR_NOINLINE float nearestNearerNeighbourLanes(const float* t, int64_t i, int64_t width, float nearer, float edge)
 {
   // Each row read from where its 4 values lie on the screen for every pixel off its edges.
   const __m128 above = _mm_loadu_ps(t + i - width - 1); // -w-1, -w, -w+1, -w+2
