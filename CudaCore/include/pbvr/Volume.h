@@ -171,21 +171,8 @@ struct VolumeView
   /// x86-64-v3 copy, with packed x, read as sampleLanes reads them (cornerQuad).
   PBVR_FORCEINLINE PBVR_HOSTDEV void cellCorners(glm::ivec3 c, Real v[8]) const
   {
-#if PBVR_SAMPLE_LANES
-    if constexpr (kLanes)
-      if (cornerSteps.x == 1)
-      {
-        const T* p = packedAddress(c);
-        _mm_storeu_ps(v, cornerQuad(p, cornerSteps.y));
-        _mm_storeu_ps(v + 4, cornerQuad(p + cornerSteps.z, cornerSteps.y));
-        return;
-      }
-#endif
-    const T* p = address(c);
-    int64_t o[8];
-    cornerOffsets(o);
-    for (int i = 0; i < 8; ++i)
-      v[i] = Real(p[o[i]]);
+    Real lo, hi; // unused: the compiler drops them
+    cellCorners(c, v, lo, hi);
   }
 
   /// cellCorners, and the least and greatest of the 8 values: full traversal's test of a
@@ -211,7 +198,11 @@ struct VolumeView
         return;
       }
 #endif
-    cellCorners(c, v);
+    const T* p = address(c);
+    int64_t o[8];
+    cornerOffsets(o);
+    for (int i = 0; i < 8; ++i)
+      v[i] = Real(p[o[i]]);
     lo = hi = v[0];
     for (int i = 1; i < 8; ++i)
     {
