@@ -7,8 +7,9 @@
 // multiply-adds (one rounding instead of two), so its frames differ from the baseline's in
 // the last bits, as the CUDA backend's do; the CpuCode tests hold the two copies to the
 // limits of CPU against CUDA (BackendAgreement.h). It also reads a cell's corners into
-// vector registers (VolumeView::sampleLanes, gradientLanes), which changes no bit of its
-// own frames (core.Volume.SampleLanes*).
+// vector registers (VolumeView::sampleLanes, gradientLanes, cellCorners) and chooses a
+// pixel's neighbour in them (nearestNearerNeighbourLanes), which changes no bit of its own
+// frames (core.Volume.SampleLanes*, core.Refresh.NeighbourLanesChooseTheLoopsNeighbour).
 #pragma once
 
 #include "pbvr/Frame.h"

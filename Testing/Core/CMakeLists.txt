@@ -22,8 +22,9 @@ target_link_libraries(pbvrCoreTests PRIVATE pbvr::cpu GTest::gtest GTest::gtest_
 target_include_directories(pbvrCoreTests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(pbvrCoreTests TEST_PREFIX "core." DISCOVERY_TIMEOUT 60)
 
-# The x86-64-v3 copy's vector sampling against the scalar one (SampleLanesTest.cpp), in
-# an executable of its own: its two files must share no inline function (SampleLanesV3.cpp).
+# The x86-64-v3 copy's vector code (sampling, gradients, cell ranges, the neighbours'
+# choice) against the scalar code (SampleLanesTest.cpp), in an executable of its own: its
+# two files must share no inline function (SampleLanesV3.cpp).
 if(PBVR_HAVE_CPU_V3)
   add_executable(pbvrSampleLanesTests SampleLanesTest.cpp SampleLanesV3.cpp)
   set_source_files_properties(SampleLanesV3.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64-v3")

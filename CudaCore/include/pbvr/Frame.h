@@ -551,9 +551,7 @@ PBVR_NOINLINE float nearestNearerNeighbourLanes(const float* t, int64_t i, int64
   const __m256 onLine = _mm256_and_ps(
     _mm256_cmp_ps(to, zero, _CMP_GE_OQ), _mm256_cmp_ps(_mm256_add_ps(tn, to), _mm256_set1_ps(edge), _CMP_GE_OQ));
   const __m256 v = _mm256_blendv_ps(_mm256_set1_ps(kFar), tn, _mm256_andnot_ps(onLine, nearerHit));
-  __m128 m = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
-  m = _mm_min_ps(m, _mm_movehl_ps(m, m));
-  return _mm_cvtss_f32(_mm_min_ss(m, _mm_movehdup_ps(m)));
+  return leastOfLanes(_mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1)));
 }
 #endif
 

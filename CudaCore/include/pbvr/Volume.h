@@ -22,6 +22,21 @@
 namespace pbvr
 {
 
+#if PBVR_SAMPLE_LANES
+/// The least and the greatest of a vector's 4 lanes.
+inline float leastOfLanes(__m128 m)
+{
+  m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+  return _mm_cvtss_f32(_mm_min_ss(m, _mm_movehdup_ps(m)));
+}
+
+inline float greatestOfLanes(__m128 m)
+{
+  m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+  return _mm_cvtss_f32(_mm_max_ss(m, _mm_movehdup_ps(m)));
+}
+#endif
+
 enum class ScalarType : uint8_t
 {
   Int8,
@@ -185,16 +200,12 @@ struct VolumeView
     if constexpr (kLanes)
       if (cornerSteps.x == 1)
       {
-        const T* p = packedAddress(c);
-        const __m128 a = cornerQuad(p, cornerSteps.y), b = cornerQuad(p + cornerSteps.z, cornerSteps.y);
+        __m128 a, b;
+        cellQuads(c, a, b);
         _mm_storeu_ps(v, a);
         _mm_storeu_ps(v + 4, b);
-        auto across = [](__m128 m, auto op) {
-          m = op(m, _mm_movehl_ps(m, m));
-          return _mm_cvtss_f32(op(m, _mm_movehdup_ps(m)));
-        };
-        lo = across(_mm_min_ps(a, b), [](__m128 x, __m128 y) { return _mm_min_ps(x, y); });
-        hi = across(_mm_max_ps(a, b), [](__m128 x, __m128 y) { return _mm_max_ps(x, y); });
+        lo = leastOfLanes(_mm_min_ps(a, b));
+        hi = greatestOfLanes(_mm_max_ps(a, b));
         return;
       }
 #endif
@@ -266,11 +277,17 @@ struct VolumeView
   {
     glm::ivec3 c;
     const glm::vec3 f = locate(p, c);
-    const T* base = packedAddress(c);
-    const int64_t dy = cornerSteps.y, dz = cornerSteps.z;
-    // Corners 0-3 (z = 0) and 4-7 (z = 1), x fastest.
-    const __m128 a = cornerQuad(base, dy), b = cornerQuad(base + dz, dy);
+    __m128 a, b;
+    cellQuads(c, a, b);
     return trilinearLanes(a, b, f);
+  }
+
+  /// Cell c's corners 0-3 (z = 0) in a and 4-7 (z = 1) in b, x fastest, with packed x.
+  PBVR_FORCEINLINE void cellQuads(glm::ivec3 c, __m128& a, __m128& b) const
+  {
+    const T* base = packedAddress(c);
+    a = cornerQuad(base, cornerSteps.y);
+    b = cornerQuad(base + cornerSteps.z, cornerSteps.y);
   }
 
   /// trilinear of the values a (corners 0-3) and b (4-7). Each lerp a + (b - a) t is
