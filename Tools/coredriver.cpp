@@ -8,7 +8,10 @@
 //   CG=k, CGSTOP=k callgrind counts from frame k (to the end, or to frame CGSTOP), when run
 //                  as valgrind --tool=callgrind --instr-atstart=no;
 //   ISO2=v ISO2AT=k the isovalue moves to v at frame k, rendered interactively (a preview);
-//   NOFRONT=1      no brick fronts; PREDICTOR=n TraversalSettings::predictor.
+//   NOFRONT=1      no brick fronts (nor backs); NOBACK=1 no brick backs;
+//   PREDICTOR=n    TraversalSettings::predictor;
+//   ALPHA=n        TraversalSettings::fullRefreshInterval; NEIGHBOURS=0, RETRAVERSE=0 and
+//                  KEEPMISSES=0 turn off searchNeighbourDepths, retraverseLostHits, keepMisses.
 #include "pbvr/Renderer.h"
 #include "pbvr/VolumeBricks.h"
 #include <vtkCamera.h>
@@ -113,10 +116,18 @@ int main(int argc, char** argv)
   req.settings.predictionEnabled = !full;
   if (getenv("PREDICTOR"))
     req.settings.predictor = pbvr::Predictor(atoi(getenv("PREDICTOR")));
+  if (getenv("ALPHA"))
+    req.settings.fullRefreshInterval = atoi(getenv("ALPHA"));
+  auto off = [](const char* name) { return getenv(name) && !strcmp(getenv(name), "0"); };
+  req.settings.searchNeighbourDepths = !off("NEIGHBOURS");
+  req.settings.retraverseLostHits = !off("RETRAVERSE");
+  req.settings.keepMisses = !off("KEEPMISSES");
   req.shading.lightCount = 1;
   pbvr::CpuRenderer ren(threads);
   if (getenv("NOFRONT"))
     ren.brickFronts = false;
+  if (getenv("NOBACK"))
+    ren.brickBacks = false;
   pbvr::VolumeBricks bricks;
   pbvr::View view;
   uint64_t h = 1469598103934665603ull;
@@ -156,10 +167,10 @@ int main(int argc, char** argv)
     h = fnv(view.rgba.data(), view.rgba.size(), h);
     h = fnv(view.depth.data(), view.depth.size() * 4, h);
     if (getenv("STATS"))
-      printf("frame %d kind %d %.2f ms hits %llu samples %llu full %llu local %llu sparse %llu kept %llu\n", f, int(st.kind), ms,
+      printf("frame %d kind %d %.2f ms hits %llu samples %llu full %llu local %llu sparse %llu kept %llu radius %d\n", f, int(st.kind), ms,
         (unsigned long long)st.hits, (unsigned long long)st.samples,
         (unsigned long long)st.pixels[int(pbvr::TraversalKind::Full)], (unsigned long long)st.pixels[int(pbvr::TraversalKind::Local)],
-        (unsigned long long)st.pixels[int(pbvr::TraversalKind::Sparse)], (unsigned long long)st.pixels[int(pbvr::TraversalKind::KeptMiss)]);
+        (unsigned long long)st.pixels[int(pbvr::TraversalKind::Sparse)], (unsigned long long)st.pixels[int(pbvr::TraversalKind::KeptMiss)], st.motionRadius);
   }
   CALLGRIND_STOP_INSTRUMENTATION;
   printf("mean_ms %.3f hash %016llx\n", n ? sum / n : 0.0, (unsigned long long)h);

@@ -94,7 +94,7 @@ void renderTiles(const TileJob& job, int begin, int end, Totals& local)
 
 /// brickFrontsOf (Renderer.h).
 bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<FrontRect>& rects,
-  std::vector<uint32_t>& bands, float* front)
+  std::vector<uint32_t>& bands, float* front, float* back)
 {
   const int w = p.width, h = p.height;
   const Camera& cam = p.camera;
@@ -123,6 +123,19 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
     lo = glm::vec3(b * kFrontBlock);
     hi = glm::min(lo + float(kFrontBlock), cells);
   };
+  // The greatest t of any point of the bricks that hold block b (the union of those it
+  // overlaps, where the brick size is no multiple of kFrontBlock), plus a margin for the
+  // rays' rounding: the distance of the farthest corner from the eye, or along parallel
+  // rays the greatest depth of a corner.
+  const int brick = std::max(1, p.settings.brickSize);
+  auto backOf = [&](glm::ivec3 b) {
+    const glm::ivec3 lo = b * kFrontBlock, hi = glm::min(lo + kFrontBlock, blocks.cells);
+    const glm::vec3 bl(lo / brick * brick), bh(glm::min((hi + brick - 1) / brick * brick, blocks.cells));
+    const float t = cam.parallel
+      ? glm::dot(bl - eye, cam.depthAxis) + glm::dot(glm::max((bh - bl) * cam.depthAxis, glm::vec3(0.0f)), glm::vec3(1.0f))
+      : glm::length(glm::max(glm::abs(bl - eye), glm::abs(bh - eye)));
+    return t * (1.0f + 1e-5f) + 1e-3f;
+  };
   // The blocks that hold the eye (within the margin; at most 3 a side are tried, clamped to
   // the grid) cover the screen at t = 0 where they may hold the isovalue, in the shell or
   // not.
@@ -149,12 +162,14 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
           glm::vec3 lo, hi;
           boxOf(b, lo, hi);
           if (containsIso(r.min, r.max, iso) && holdsEye(lo, hi))
-            keep({ 0, 0, w - 1, h - 1, 0.0f });
+            keep({ 0, 0, w - 1, h - 1, 0.0f, backOf(b) });
         }
     // The shell's blocks, in parallel. A ray from the eye enters a block through a face
     // turned to the eye (for parallel rays, to their direction). Where no such face is
     // one of the shell's (every neighbour behind them may hold the isovalue) the ray was
-    // in that neighbour first, at a t no greater.
+    // in that neighbour first, at a t no greater. It leaves a block through a face turned
+    // away; where no such face is one of the shell's, it goes on into a neighbour that
+    // may hold the isovalue, at a t no less.
     tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.shellSize), [&](const tbb::blocked_range<size_t>& range) {
       for (size_t k = range.begin(); k != range.end(); ++k)
       {
@@ -163,14 +178,18 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
         boxOf(entry.block, lo, hi);
         if (holdsEye(lo, hi))
           continue; // drawn above
-        uint32_t turned = 0;
+        uint32_t turned = 0, away = 0;
         for (int a = 0; a < 3; ++a)
         {
           const bool low = cam.parallel ? cam.rayDir[a] >= 0.0f : eye[a] <= lo[a] + margin[a];
           const bool high = cam.parallel ? cam.rayDir[a] <= 0.0f : eye[a] >= hi[a] - margin[a];
           turned |= uint32_t(low) << (2 * a) | uint32_t(high) << (2 * a + 1);
+          const bool awayLow = cam.parallel ? cam.rayDir[a] <= 0.0f : eye[a] >= lo[a] - margin[a];
+          const bool awayHigh = cam.parallel ? cam.rayDir[a] >= 0.0f : eye[a] <= hi[a] + margin[a];
+          away |= uint32_t(awayLow) << (2 * a) | uint32_t(awayHigh) << (2 * a + 1);
         }
-        if ((turned & entry.faces) == 0)
+        const bool isFront = (turned & entry.faces) != 0, isBack = back && (away & entry.faces) != 0;
+        if (!isFront && !isBack)
           continue;
         // The least t: the eye's distance from the box, or along parallel rays the
         // least depth of a corner (depthAlongRays); less a margin for the rays' rounding.
@@ -181,7 +200,8 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
         glm::ivec2 a, c;
         screenBox(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);
         if (a.x <= c.x && a.y <= c.y) // else off screen
-          keep({ a.x, a.y, c.x, c.y, std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f) });
+          keep({ a.x, a.y, c.x, c.y, isFront ? std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f) : kFar,
+            isBack ? backOf(entry.block) : -1.0f });
       }
     });
     return used.load();
@@ -193,15 +213,19 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
     n = visit(n);
   }
   // Blocks that cover the whole screen (the eye's, or one with a corner behind its plane)
-  // are one t, the least of theirs, rather than rectangles. (The slots' order varies from
-  // run to run; the least t over a pixel's rectangles does not.)
-  float screenT = kFar;
+  // are one t, the least of theirs (and one back, the greatest), rather than rectangles.
+  // (The slots' order varies from run to run; the least t over a pixel's rectangles does
+  // not.)
+  float screenT = kFar, screenBack = -1.0f;
   size_t kept = 0;
   for (size_t k = 0; k < n; ++k)
   {
     const FrontRect& r = rects[k];
     if (r.x0 == 0 && r.y0 == 0 && r.x1 == w - 1 && r.y1 == h - 1)
+    {
       screenT = std::min(screenT, r.t);
+      screenBack = std::max(screenBack, r.tBack);
+    }
     else
       rects[kept++] = r;
   }
@@ -234,15 +258,28 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
     {
       const int y0 = band * kBand, y1 = std::min(y0 + kBand, h);
       std::fill(front + size_t(y0) * size_t(w), front + size_t(y1) * size_t(w), screenT);
+      // The backs' tiles of this band's rows (kBackTile divides kBand).
+      const int T = int(kBackTile), tw = backTilesAcross(w), ty0 = y0 / T, ty1 = (y1 + T - 1) / T;
+      if (back)
+        std::fill(back + size_t(ty0) * size_t(tw), back + size_t(ty1) * size_t(tw), screenBack);
       for (uint32_t e = start[band]; e != start[band + 1]; ++e)
       {
         const FrontRect& r = rects[list[e]];
         for (int y = std::max(r.y0, y0); y <= std::min(r.y1, y1 - 1); ++y)
         {
-          float* row = front + size_t(y) * size_t(w);
-          for (int x = r.x0; x <= r.x1; ++x)
-            row[x] = std::min(row[x], r.t);
+          // A block drawn as a back only, or a front only, leaves the other buffer alone.
+          const size_t row = size_t(y) * size_t(w);
+          if (r.t < kFar)
+            for (int x = r.x0; x <= r.x1; ++x)
+              front[row + x] = std::min(front[row + x], r.t);
         }
+        if (r.tBack >= 0.0f)
+          for (int ty = std::max(r.y0 / T, ty0); ty <= std::min(r.y1 / T, ty1 - 1); ++ty)
+          {
+            float* row = back + size_t(ty) * size_t(tw);
+            for (int tx = r.x0 / T; tx <= r.x1 / T; ++tx)
+              row[tx] = std::max(row[tx], r.tBack);
+          }
       }
     }
   });

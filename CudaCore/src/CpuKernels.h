@@ -67,7 +67,7 @@ struct CpuKernels
   double (*sampleCostNs)(const VolumeDesc& desc, int hits);
   /// brickFrontsOf, in this copy's code: it projects every block of the front shell.
   bool (*brickFronts)(const FrameParams& p, const FrontBlocks& blocks, std::vector<FrontRect>& rects,
-    std::vector<uint32_t>& bands, float* front);
+    std::vector<uint32_t>& bands, float* front, float* back);
 };
 
 } // namespace pbvr

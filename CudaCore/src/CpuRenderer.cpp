@@ -243,9 +243,9 @@ void quietTilesOf(const float* t, int w, int h, int radius, uint8_t* hit, uint8_
 }
 
 bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<FrontRect>& rects,
-  std::vector<uint32_t>& bands, float* front, CpuCode code)
+  std::vector<uint32_t>& bands, float* front, float* back, CpuCode code)
 {
-  return kernelsOf(cpuCodeRuns(code) ? code : CpuCode::Baseline).brickFronts(p, blocks, rects, bands, front);
+  return kernelsOf(cpuCodeRuns(code) ? code : CpuCode::Baseline).brickFronts(p, blocks, rects, bands, front, back);
 }
 
 Status validate(const FrameRequest& r)
@@ -350,7 +350,7 @@ Status prepareFrame(const FrameRequest& r, VolumeBricks& bricks, View& view, Fra
   stats.reprojected = params.reproject;
   stats.bufferBytes = view.prediction.bytes() + view.rgba.size() + view.depth.size() * sizeof(float) +
     view.traversal.size() + view.reprojected.size() * sizeof(float) + view.quietTiles.size() +
-    view.brickFront.size() * sizeof(float) + view.frontRects.capacity() * sizeof(FrontRect) +
+    (view.brickFront.size() + view.brickBack.size()) * sizeof(float) + view.frontRects.capacity() * sizeof(FrontRect) +
     view.frontBands.capacity() * sizeof(uint32_t) + bricks.bytes();
   return Status::Ok;
 }
@@ -417,16 +417,22 @@ Status CpuRenderer::render(const FrameRequest& r, VolumeBricks& bricks, View& vi
   }
   if (brickFronts)
   {
-    // Where the buffer cannot be had, the rays start at the box: the same frame.
+    // Where the buffers cannot be had, the rays start and end at the box: the same frame.
     try
     {
       view.brickFront.resize(size_t(r.width) * size_t(r.height));
+      view.brickBack.resize(
+        brickBacks ? size_t(backTilesAcross(r.width)) * size_t(backTilesAcross(r.height)) : 0);
+      float* back = brickBacks ? view.brickBack.data() : nullptr;
       bool made = false;
       auto pass = [&] {
-        made = kernels.brickFronts(params, bricks.frontBlocks(), view.frontRects, view.frontBands, view.brickFront.data());
+        made = kernels.brickFronts(
+          params, bricks.frontBlocks(), view.frontRects, view.frontBands, view.brickFront.data(), back);
       };
       inArena(threads_, pass);
       params.brickFront = made ? view.brickFront.data() : nullptr;
+      params.brickBack = made ? back : nullptr;
+      params.brickBackTiles = backTilesAcross(r.width);
     }
     catch (const std::bad_alloc&)
     {

@@ -293,14 +293,17 @@ TEST(Renderer, QuietTilesKeepTheSameMissesAsTheStar)
   EXPECT_GT(keptQuiet, kept / 2);
 }
 
-// brickFrontsOf, where the rays start: no ray meets a block (kFrontBlock^3 cells) that may
-// hold the isovalue before its pixel's front. The first such block of each pixel's ray,
-// found by walking the block grid from the box, is entered at a t no less than the front.
-// Cameras outside the volume (perspective and parallel, along an axis too), inside it in
-// empty space, inside a block that may hold the isovalue, and inside a ball of such blocks
-// (a plateau at the isovalue) where the eye's block is none of the shell's
-// (FrontBlocks::shell): every front there must be 0.
-TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
+// brickFrontsOf, where the rays start and end: no ray meets a block (kFrontBlock^3 cells)
+// that may hold the isovalue before its pixel's front, nor leaves a brick that holds one
+// after its pixel's back. The first such block of each pixel's ray, found by walking the
+// block grid from the box, is entered at a t no less than the front; the bricks that hold
+// the last are left at a t no greater than the back. Cameras outside the volume
+// (perspective and parallel, along an axis too), inside it in empty space, inside a block
+// that may hold the isovalue, and inside a ball of such blocks (a plateau at the
+// isovalue) where the eye's block is none of the shell's (FrontBlocks::shell): every front
+// there must be 0. Bricks of 8 cells (the default, 2 blocks) and of 6 (where a block may
+// lie in two).
+TEST(Renderer, BrickFrontsAndBacksHoldEveryRaysBricksThatMayHoldTheIsovalue)
 {
   const SphereScene s;
   const glm::dvec3 c = s.centre;
@@ -336,9 +339,12 @@ TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
       continue;
     SCOPED_TRACE(toString(code));
     for (const Case& k : cases)
+      for (const int brick : { 8, 6 })
     {
-      const FrameRequest r = test::lookAtRequest(k.plateau ? plateauVol : s.vol, k.eye, k.target, 96, 96,
+      SCOPED_TRACE("bricks of " + std::to_string(brick));
+      FrameRequest r = test::lookAtRequest(k.plateau ? plateauVol : s.vol, k.eye, k.target, 96, 96,
         k.plateau ? 10.0 : s.radius, k.parallel);
+      r.settings.brickSize = brick;
       VolumeBricks bricks;
       View view;
       FrameParams p;
@@ -348,14 +354,16 @@ TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
       const FrontBlocks blocks = bricks.frontBlocks();
       std::vector<FrontRect> rects;
       std::vector<uint32_t> bands;
-      std::vector<float> front(size_t(r.width) * r.height, -1.0f);
-      ASSERT_TRUE(brickFrontsOf(p, blocks, rects, bands, front.data(), code)) << k.name;
-      int rays = 0, raysMeeting = 0, skipping = 0;
+      const int tiles = backTilesAcross(r.width);
+      std::vector<float> front(size_t(r.width) * r.height, -1.0f), back(size_t(tiles) * backTilesAcross(r.height), -2.0f);
+      ASSERT_TRUE(brickFrontsOf(p, blocks, rects, bands, front.data(), back.data(), code)) << k.name;
+      int rays = 0, raysMeeting = 0, skipping = 0, ending = 0;
       for (int y = 0; y < r.height; ++y)
         for (int x = 0; x < r.width; ++x)
         {
-          const float f = front[size_t(y) * r.width + x];
+          const float f = front[size_t(y) * r.width + x], e = back[size_t(y / kBackTile) * tiles + x / kBackTile];
           ASSERT_GE(f, 0.0f) << k.name; // every pixel written
+          ASSERT_GE(e, -1.0f) << k.name;
           if (k.plateau)
             ASSERT_EQ(f, 0.0f) << k.name;
           const PixelRay pr = makePixelRay(p, s.vol.dims, x, y);
@@ -367,26 +375,44 @@ TEST(Renderer, BrickFrontsLieBeforeEveryRaysFirstBrickThatMayHoldTheIsovalue)
           inBricks.dir = pr.ray.dir / float(kFrontBlock);
           CellWalk walk;
           walk.begin(inBricks, Interval{ 0.0f, pr.span.t1 - pr.span.t0 }, blocks.count);
-          glm::ivec3 b;
+          glm::ivec3 b, last(-1);
           float u0, u1;
+          bool first = true;
           while (walk.next(b, u0, u1))
           {
             const BrickRange& range = blocks.ranges[blocks.indexOf(b)];
             if (!containsIso(range.min, range.max, float(r.isovalue)))
               continue;
-            ++raysMeeting;
-            ASSERT_LE(f, pr.span.t0 + u0) << k.name << ", pixel " << x << ", " << y;
-            skipping += f > pr.span.t0 + 1.0f;
-            break;
+            if (first)
+            {
+              ++raysMeeting;
+              ASSERT_LE(f, pr.span.t0 + u0) << k.name << ", pixel " << x << ", " << y;
+              skipping += f > pr.span.t0 + 1.0f;
+              first = false;
+            }
+            last = b;
           }
+          if (first)
+            continue;
+          // The bricks that hold the last block the ray meets, as backOf takes them.
+          const glm::ivec3 lo = last * kFrontBlock, hi = glm::min(lo + kFrontBlock, blocks.cells);
+          const glm::vec3 bl(lo / brick * brick), bh(glm::min((hi + brick - 1) / brick * brick, blocks.cells));
+          const Interval inBrick = intersectBox(pr.ray, bl, bh, pr.span.t0, pr.span.t1);
+          ASSERT_FALSE(inBrick.empty()) << k.name << ", pixel " << x << ", " << y;
+          ASSERT_GE(e, inBrick.t1) << k.name << ", pixel " << x << ", " << y;
+          ending += e < pr.span.t1 - 1.0f;
         }
-      std::printf("[ figures  ] %s, %s: %d rays in the box, %d meet a brick that may hold the surface, %d start a "
-                  "voxel or more later\n",
-        toString(code), k.name, rays, raysMeeting, skipping);
+      std::printf("[ figures  ] %s, %s, bricks of %d: %d rays in the box, %d meet a block that may hold the surface, "
+                  "%d start a voxel or more later, %d end a voxel or more sooner\n",
+        toString(code), k.name, brick, rays, raysMeeting, skipping, ending);
       EXPECT_GT(raysMeeting, rays / 4) << k.name;
-      // Outside, the fronts skip the empty space around the sphere for most rays that meet it.
+      // Outside, the fronts skip the empty space around the sphere for most rays that meet it,
+      // and the backs the space behind it.
       if (k.outside)
+      {
         EXPECT_GT(skipping, raysMeeting / 2) << k.name;
+        EXPECT_GT(ending, raysMeeting / 2) << k.name;
+      }
     }
   }
 }
@@ -451,6 +477,90 @@ TEST(Renderer, BrickFrontsChangeNoFullFrameAndPredictedOnesWithinAHundredthOfAVo
       EXPECT_LT(cellsWith, cellsWithout);
     }
   }
+}
+
+// The backs only shorten empty space behind the surface: every frame is the same to the
+// bit with them and without, from fewer samples and cells. A rippled torus (several
+// crossings a ray, thin parts, rays through its hole) and a sphere; perspective and
+// parallel; bricks of 8 and 6 cells; full, sparse-only, predicted (reprojected after a
+// 25-degree jump), uncertified local traversal and the paper's periodic refresh; opaque
+// geometry over half the screen, and an isovalue previewed and then rendered in full. The
+// uncertified traversal predicts from the same pixel, so that after the jump many
+// predictions lie far from the surface, some behind their ray's back: its backward walk
+// then starts at the back instead, whose steps could round differently in principle
+// (Renderer.h, brickBacks), and in these frames do not.
+TEST(Renderer, BrickBacksChangeNoFrame)
+{
+  const glm::ivec3 dims(48, 44, 40);
+  const glm::dvec3 centre(23.5, 21.5, 19.5);
+  const std::vector<float> torus = test::sampleGrid<float>(dims, [&](glm::dvec3 p) {
+    return test::TorusField{ centre, 13.0 }(p) + 1.5 * std::sin(0.9 * p.x) * std::cos(0.7 * p.y + 0.3 * p.z);
+  });
+  const std::vector<float> sphere = test::sampleGrid<float>(dims, test::SphereField{ centre });
+  std::vector<float> wall(80 * 72, 1.0f);
+  for (int i = 0; i < 80 * 36; ++i)
+    wall[i] = 0.97f;
+  struct Mode
+  {
+    const char* name;
+    bool predict, sparseOnly, certify;
+    RefreshMode refresh;
+  };
+  const Mode modes[] = { { "full", false, false, true, RefreshMode::Rolling },
+    { "sparse-only", true, true, true, RefreshMode::Rolling }, { "predicted", true, false, true, RefreshMode::Rolling },
+    { "uncertified", true, false, false, RefreshMode::Rolling },
+    { "periodic", true, false, true, RefreshMode::Periodic } };
+  uint64_t samplesWith = 0, samplesWithout = 0, cellsWith = 0, cellsWithout = 0;
+  for (const bool onTorus : { true, false })
+    for (const bool parallel : { false, true })
+      for (const int brick : { 8, 6 })
+        for (const Mode& m : modes)
+        {
+          SCOPED_TRACE(std::string(onTorus ? "torus, " : "sphere, ") + (parallel ? "parallel, " : "perspective, ") +
+            "bricks of " + std::to_string(brick) + ", " + m.name);
+          const VolumeDesc vol = test::describe(onTorus ? torus : sphere, dims);
+          CpuRenderer with(2), without(2);
+          without.brickBacks = false;
+          VolumeBricks b1, b2;
+          View v1, v2;
+          const double degrees[] = { 0, 1, 2, 3, 28, 29, 30, 31, 32, 33 };
+          for (int f = 0; f < 10; ++f)
+          {
+            SCOPED_TRACE("frame " + std::to_string(f));
+            const double iso = f >= 6 ? (onTorus ? 4.5 : 16.0) : (onTorus ? 3.0 : 15.0);
+            FrameRequest r = test::lookAtRequest(vol, test::orbitEye(centre, 80.0, degrees[f]), centre, 80, 72, iso,
+              parallel);
+            r.settings.brickSize = brick;
+            r.settings.predictionEnabled = m.predict;
+            r.settings.sparseOnly = m.sparseOnly;
+            r.settings.certifyLocal = m.certify;
+            r.settings.refreshMode = m.refresh;
+            r.settings.fullRefreshInterval = 4;
+            if (!m.certify)
+              r.settings.predictor = Predictor::SamePixel;
+            r.interactive = f == 6; // the isovalue's preview, then full frames
+            r.opaqueDepth = f == 2 || f == 3 ? wall.data() : nullptr;
+            FrameStatistics st1, st2;
+            ASSERT_EQ(with.render(r, b1, v1, st1), Status::Ok);
+            ASSERT_EQ(without.render(r, b2, v2, st2), Status::Ok);
+            ASSERT_EQ(v1.rgba, v2.rgba);
+            ASSERT_EQ(0, std::memcmp(v1.depth.data(), v2.depth.data(), v1.depth.size() * sizeof(float)));
+            ASSERT_EQ(0, std::memcmp(v1.prediction.read(), v2.prediction.read(), v1.depth.size() * sizeof(float)));
+            ASSERT_EQ(v1.traversal, v2.traversal);
+            ASSERT_EQ(st1.hits, st2.hits);
+            ASSERT_LE(st1.samples, st2.samples);
+            ASSERT_LE(st1.cells, st2.cells);
+            samplesWith += st1.samples;
+            samplesWithout += st2.samples;
+            cellsWith += st1.cells;
+            cellsWithout += st2.cells;
+          }
+        }
+  std::printf("[ figures  ] samples %llu with the backs, %llu without; cells %llu with, %llu without\n",
+    (unsigned long long)samplesWith, (unsigned long long)samplesWithout, (unsigned long long)cellsWith,
+    (unsigned long long)cellsWithout);
+  EXPECT_LT(samplesWith, samplesWithout);
+  EXPECT_LT(cellsWith, cellsWithout * 24 / 25);
 }
 
 // Bricks that cannot hold the isovalue are never sampled, even at a ray's last point: with

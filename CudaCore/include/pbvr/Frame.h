@@ -210,6 +210,17 @@ PBVR_HOSTDEV inline int refreshPhaseOf(int x, int y, int alpha)
   return int((uint64_t(h) * uint32_t(alpha)) >> 32);
 }
 
+/// The side, in pixels, of the tiles of FrameParams::brickBack: a quarter of the writes
+/// and memory of a back per pixel, for the same instructions a frame within 1 % (each
+/// tile's back is the latest of its pixels'; performance.md, the twenty-fourth pass).
+constexpr uint32_t kBackTile = 2;
+
+/// How many tiles of brickBack cover `pixels` pixels along one axis.
+PBVR_HOSTDEV inline int backTilesAcross(int pixels)
+{
+  return (pixels + int(kBackTile) - 1) / int(kBackTile);
+}
+
 struct FrameParams
 {
   int width = 0, height = 0;
@@ -235,6 +246,11 @@ struct FrameParams
   /// ray meets no block of kFrontBlock^3 cells that may hold the isovalue. The ray's span
   /// starts there, so the empty space in front of the surface costs no walk a move.
   const float* brickFront = nullptr;
+  /// Optional, with brickFront (brickFrontsOf): per tile of kBackTile² pixels, a t after
+  /// which none of their rays meets a brick that holds such a block. The rays' spans end
+  /// there, so the empty space behind the surface costs no walk a move either.
+  const float* brickBack = nullptr;
+  int brickBackTiles = 0; ///< backTilesAcross(width): brickBack's tiles a row
   bool hasPreviousCamera = false;      ///< the last frame's camera, for Predictor::Reprojection
   bool reproject = false;              ///< this frame's prediction is reprojected (prepareFrame decides)
   Camera previousCamera;               ///< (see lastFrameParams)
@@ -629,16 +645,22 @@ PBVR_FORCEINLINE PBVR_HOSTDEV PixelResult renderPixel(
     return res;
   }
   PixelRay pr = makePixelRay(p, vol.dims, x, y);
-  // A front at or past the span's end: no block that may hold the isovalue lies on the
-  // ray's visible part (brickFrontsOf; its margin puts a front before every such block),
-  // so the ray misses, and no search is made to find that out (the pixel keeps the
-  // traversal it was given, in the statistics). Started at its end, a walk would still
-  // have sampled its one point.
+  // A front at or past the span's end, or a back at or before its start: no block that
+  // may hold the isovalue lies on the ray's visible part (brickFrontsOf; its margins put
+  // a front before every such block and a back after), so the ray misses, and no search
+  // is made to find that out (the pixel keeps the traversal it was given, in the
+  // statistics). Started at its end, a walk would still have sampled its one point.
   bool frontMisses = false;
   if (p.brickFront && !pr.span.empty())
   {
     frontMisses = p.brickFront[i] >= pr.span.t1;
     pr.span.t0 = minf(maxf(pr.span.t0, p.brickFront[i]), pr.span.t1);
+    if (p.brickBack)
+    {
+      const float back = p.brickBack[int64_t(uint32_t(y) / kBackTile) * p.brickBackTiles + uint32_t(x) / kBackTile];
+      frontMisses |= back <= pr.span.t0;
+      pr.span.t1 = maxf(minf(pr.span.t1, back), pr.span.t0);
+    }
   }
   res.kind = chooseTraversal(predictionState(predicted), !pr.span.empty(), p.fullFrame);
   if (res.kind != TraversalKind::None && res.kind != TraversalKind::Full)

@@ -75,12 +75,15 @@ struct FrameStatistics
   CpuCode cpuCode = CpuCode::Baseline; ///< the CPU backend: the copy of its code that rendered the frame
 };
 
-/// A block's part of FrameParams::brickFront (brickFrontsOf): pixels [x0, x1] x [y0, y1]
-/// and the least t of any of its points along any ray.
+/// A block's part of FrameParams::brickFront and brickBack (brickFrontsOf): pixels
+/// [x0, x1] x [y0, y1], the least t of any of the block's points along any ray (kFar where
+/// it is not drawn as a front) and the greatest of any point of the bricks that hold it
+/// (-1 where it is not drawn as a back).
 struct FrontRect
 {
   int x0, y0, x1, y1;
   float t;
+  float tBack;
 };
 
 /// Per-view state and outputs.
@@ -93,6 +96,7 @@ struct View
   std::vector<float> reprojected; ///< Predictor::Reprojection: the buffer this frame reads
   std::vector<uint8_t> quietTiles; ///< FrameParams::quietTiles (CPU backend)
   std::vector<float> brickFront;     ///< FrameParams::brickFront (CPU backend)
+  std::vector<float> brickBack;      ///< FrameParams::brickBack (CPU backend)
   std::vector<FrontRect> frontRects; ///< brickFrontsOf's scratch
   std::vector<uint32_t> frontBands;  ///< brickFrontsOf's scratch
 };
@@ -128,6 +132,14 @@ public:
   /// the same frames to the bit, and the sampled walks, whose steps are then laid from
   /// elsewhere, the same hits at t within their refinement's error.
   bool brickFronts = true;
+  /// With brickFronts, each frame also ends its rays after the last brick that holds such
+  /// a block (FrameParams::brickBack): the same frames to the bit, from shorter walks,
+  /// since no crossing lies behind it and every walk's steps up to that brick's end are
+  /// the same. (One exception in principle: the uncertified local traversal's backward
+  /// walk starts at the prediction clamped into the span, so a prediction behind the back
+  /// starts it at the back, and its steps could round differently. None did in the tests'
+  /// and the bench's frames.) Off, for measuring it, they end at the box.
+  bool brickBacks = true;
   CpuCode code() const { return code_; }
   /// Renders with `code` from the next frame on; false (and no change) where it does not
   /// run (cpuCodeRuns).
@@ -227,23 +239,33 @@ void reproject(const FrameParams& now, const float* in, float* out);
 /// of the same size.
 void quietTilesOf(const float* t, int width, int height, int radius, uint8_t* hitTiles, uint8_t* quiet);
 
-/// FrameParams::brickFront for `p`'s camera and the blocks of `blocks` (kFrontBlock^3
-/// cells, finer than the bricks) that may hold `p.isovalue`: `front` (width x height) gets,
-/// per pixel, the least t of the blocks whose rectangle covers it, kFar where none does.
-/// Each such block covers its screenBoxOf rectangle (margin kFrontMarginPixels) at the
-/// least t of any of its points. A ray that meets the block does so at a point of it that
-/// projects onto the ray's pixel, so no ray meets such a block before its pixel's front.
-/// Only blocks that a ray from the eye can enter from outside them are drawn: one entered
-/// from a block that may hold the isovalue lies behind that block's t. They are the
-/// shell's (FrontBlocks::shell, which `blocks` must hold for `p.isovalue`) with a face
-/// turned to the eye, and the blocks that hold the eye. A block with a corner behind (or
-/// almost on) the eye's plane covers the screen. Returns false, with `front` untouched,
-/// where the rays do not start at the eye (an unusual projection) or there is no shell for
-/// the isovalue, and the frame is then rendered without. `rects` and `bands` are scratch.
-/// `code` is the copy of the CPU code that computes them (CpuRenderer uses its own, code());
-/// it must run here (cpuCodeRuns), else the baseline's is used.
+/// FrameParams::brickFront and brickBack for `p`'s camera and the blocks of `blocks`
+/// (kFrontBlock^3 cells, finer than the bricks) that may hold `p.isovalue`: `front` (width
+/// x height) gets, per pixel, the least t of the blocks whose rectangle covers it, kFar
+/// where none does. Each such block covers its screenBoxOf rectangle (margin
+/// kFrontMarginPixels) at the least t of any of its points. A ray that meets the block does
+/// so at a point of it that projects onto the ray's pixel, so no ray meets such a block
+/// before its pixel's front. Only blocks that a ray from the eye can enter from outside
+/// them are drawn: one entered from a block that may hold the isovalue lies behind that
+/// block's t. They are the shell's (FrontBlocks::shell, which `blocks` must hold for
+/// `p.isovalue`) with a face turned to the eye, and the blocks that hold the eye. A block
+/// with a corner behind (or almost on) the eye's plane covers the screen.
+/// `back`, where not null, gets the same for the end of the rays, per tile of kBackTile²
+/// pixels (backTilesAcross(width) x backTilesAcross(height), row by row): the greatest t
+/// of the blocks whose rectangle covers one of its pixels, -1 where none does, each block
+/// at the greatest t of any point of the bricks of `p.settings.brickSize` cells that hold
+/// it.
+/// Those drawn are the shell's blocks with a face turned away from the eye (a ray leaves
+/// the last such block it meets through one) and the blocks that hold the eye. So a ray
+/// leaves the last brick that holds a block that may hold the isovalue before its pixel's
+/// back: a sampled walk's steps, which brick faces cut, are the same up to there.
+/// Returns false, with both untouched, where the rays do not start at the eye (an unusual
+/// projection) or there is no shell for the isovalue, and the frame is then rendered
+/// without. `rects` and `bands` are scratch. `code` is the copy of the CPU code that
+/// computes them (CpuRenderer uses its own, code()); it must run here (cpuCodeRuns), else
+/// the baseline's is used.
 bool brickFrontsOf(const FrameParams& p, const FrontBlocks& blocks, std::vector<FrontRect>& rects,
-  std::vector<uint32_t>& bands, float* front, CpuCode code = bestCpuCode());
+  std::vector<uint32_t>& bands, float* front, float* back = nullptr, CpuCode code = bestCpuCode());
 
 /// Validation alone (also used by callers that want the message before rendering).
 Status validate(const FrameRequest& request);
