@@ -233,6 +233,7 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
   // holds the bands' starts, then the lists), so that each band, drawn by one thread,
   // reads only its own.
   constexpr int kBand = 8;
+  static_assert(kBand % int(kBackTile) == 0, "a tile of the backs lies in one band");
   const int nBands = (h + kBand - 1) / kBand;
   size_t entries = 0;
   for (size_t k = 0; k < kept; ++k)
