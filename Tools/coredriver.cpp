@@ -4,7 +4,8 @@
 // 512² (SIZE=n), the bench's start view and distance, 1° of azimuth a frame, CpuRenderer
 // called directly with the mapper's defaults and a headlight. It prints the mean frame time
 // (frames 1 on) and a hash of the colour and depth images. Environment:
-//   STATS=1        a line per frame: its kind, time, hits, samples and pixels by traversal;
+//   STATS=1        a line per frame: its kind, time, hits, samples, pixels by traversal and
+//                  the motion radius;
 //   CG=k, CGSTOP=k callgrind counts from frame k (to the end, or to frame CGSTOP), when run
 //                  as valgrind --tool=callgrind --instr-atstart=no;
 //   ISO2=v ISO2AT=k the isovalue moves to v at frame k, rendered interactively (a preview);

@@ -257,7 +257,7 @@ void quietTilesOf(const float* t, int width, int height, int radius, uint8_t* hi
 /// it.
 /// Those drawn are the shell's blocks with a face turned away from the eye (a ray leaves
 /// the last such block it meets through one) and the blocks that hold the eye. So a ray
-/// leaves the last brick that holds a block that may hold the isovalue before its pixel's
+/// leaves the last brick that holds a block that may hold the isovalue before its tile's
 /// back: a sampled walk's steps, which brick faces cut, are the same up to there.
 /// Returns false, with both untouched, where the rays do not start at the eye (an unusual
 /// projection) or there is no shell for the isovalue, and the frame is then rendered
