@@ -123,17 +123,23 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
     lo = glm::vec3(b * kFrontBlock);
     hi = glm::min(lo + float(kFrontBlock), cells);
   };
-  // The greatest t of any point of the bricks that hold block b (the union of those it
-  // overlaps, where the brick size is no multiple of kFrontBlock), plus a margin for the
-  // rays' rounding: the distance of the farthest corner from the eye, or along parallel
-  // rays the greatest depth of a corner.
+  // Along parallel rays (depthAlongRays), the least or the greatest depth of a corner of
+  // the box [lo, hi].
+  auto cornerDepth = [&](glm::vec3 lo, glm::vec3 hi, bool greatest) {
+    const glm::vec3 e = (hi - lo) * cam.depthAxis;
+    return glm::dot(lo - eye, cam.depthAxis) +
+      glm::dot(greatest ? glm::max(e, glm::vec3(0.0f)) : glm::min(e, glm::vec3(0.0f)), glm::vec3(1.0f));
+  };
+  // The greatest t of any point of the bricks that hold the block [lo, hi] (the union of
+  // those it overlaps, where the brick size is no multiple of kFrontBlock), plus a margin
+  // for the rays' rounding: the distance of the farthest corner from the eye, or along
+  // parallel rays the greatest depth of a corner.
   const int brick = std::max(1, p.settings.brickSize);
-  auto backOf = [&](glm::ivec3 b) {
-    const glm::ivec3 lo = b * kFrontBlock, hi = glm::min(lo + kFrontBlock, blocks.cells);
-    const glm::vec3 bl(lo / brick * brick), bh(glm::min((hi + brick - 1) / brick * brick, blocks.cells));
-    const float t = cam.parallel
-      ? glm::dot(bl - eye, cam.depthAxis) + glm::dot(glm::max((bh - bl) * cam.depthAxis, glm::vec3(0.0f)), glm::vec3(1.0f))
-      : glm::length(glm::max(glm::abs(bl - eye), glm::abs(bh - eye)));
+  auto backOf = [&](glm::vec3 lo, glm::vec3 hi) {
+    const glm::ivec3 l(lo), h(hi);
+    const glm::vec3 bl(l / brick * brick), bh(glm::min((h + brick - 1) / brick * brick, blocks.cells));
+    const float t =
+      cam.parallel ? cornerDepth(bl, bh, true) : glm::length(glm::max(glm::abs(bl - eye), glm::abs(bh - eye)));
     return t * (1.0f + 1e-5f) + 1e-3f;
   };
   // The blocks that hold the eye (within the margin; at most 3 a side are tried, clamped to
@@ -162,7 +168,7 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
           glm::vec3 lo, hi;
           boxOf(b, lo, hi);
           if (containsIso(r.min, r.max, iso) && holdsEye(lo, hi))
-            keep({ 0, 0, w - 1, h - 1, 0.0f, backOf(b) });
+            keep({ 0, 0, w - 1, h - 1, 0.0f, backOf(lo, hi) });
         }
     // The shell's blocks, in parallel. A ray from the eye enters a block through a face
     // turned to the eye (for parallel rays, to their direction). Where no such face is
@@ -193,15 +199,13 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
           continue;
         // The least t: the eye's distance from the box, or along parallel rays the
         // least depth of a corner (depthAlongRays); less a margin for the rays' rounding.
-        float t = glm::length(glm::max(glm::max(lo - eye, eye - hi), glm::vec3(0.0f)));
-        if (cam.parallel)
-          t = glm::dot(lo - eye, cam.depthAxis) +
-            glm::dot(glm::min((hi - lo) * cam.depthAxis, glm::vec3(0.0f)), glm::vec3(1.0f));
+        const float t = cam.parallel ? cornerDepth(lo, hi, false)
+                                     : glm::length(glm::max(glm::max(lo - eye, eye - hi), glm::vec3(0.0f)));
         glm::ivec2 a, c;
         screenBox(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);
         if (a.x <= c.x && a.y <= c.y) // else off screen
           keep({ a.x, a.y, c.x, c.y, isFront ? std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f) : kFar,
-            isBack ? backOf(entry.block) : -1.0f });
+            isBack ? backOf(lo, hi) : -1.0f });
       }
     });
     return used.load();

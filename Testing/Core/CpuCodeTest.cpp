@@ -16,17 +16,6 @@ using namespace pbvr;
 namespace
 {
 
-// A torus with ripples on it: thin parts and several crossings per ray, so that the
-// full, sparse, local and cell-by-cell searches, the cubic solve and refinement all run.
-struct RippledTorus
-{
-  glm::dvec3 centre{ 23.5, 21.5, 19.5 };
-  double operator()(glm::dvec3 p) const
-  {
-    return test::TorusField{ centre, 13.0 }(p) + 1.5 * std::sin(0.9 * p.x) * std::cos(0.7 * p.y + 0.3 * p.z);
-  }
-};
-
 // One sequence of frames, rendered by both codes side by side: full, predicted at 1 degree
 // a frame, a 25 degree jump (reprojection), opaque geometry, then an interactive isovalue
 // change previewed at a sample distance of 2 and the full frame after it. Each frame of
@@ -39,7 +28,7 @@ void expectAgreement(double scale)
   if (!cpuCodeRuns(CpuCode::X86_64_V3))
     GTEST_SKIP() << "no x86-64-v3 code in this build, or this processor cannot run it";
   const glm::ivec3 dims(48, 44, 40);
-  const RippledTorus field;
+  const test::RippledTorusField field;
   // Clamped into T's range: an integer type holds the field up to where it saturates.
   const double lo = double(std::numeric_limits<T>::lowest()), hi = double(std::numeric_limits<T>::max());
   const std::vector<T> data =

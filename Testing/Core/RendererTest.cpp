@@ -492,10 +492,9 @@ TEST(Renderer, BrickFrontsChangeNoFullFrameAndPredictedOnesWithinAHundredthOfAVo
 TEST(Renderer, BrickBacksChangeNoFrame)
 {
   const glm::ivec3 dims(48, 44, 40);
-  const glm::dvec3 centre(23.5, 21.5, 19.5);
-  const std::vector<float> torus = test::sampleGrid<float>(dims, [&](glm::dvec3 p) {
-    return test::TorusField{ centre, 13.0 }(p) + 1.5 * std::sin(0.9 * p.x) * std::cos(0.7 * p.y + 0.3 * p.z);
-  });
+  const test::RippledTorusField rippled;
+  const glm::dvec3 centre = rippled.centre;
+  const std::vector<float> torus = test::sampleGrid<float>(dims, rippled);
   const std::vector<float> sphere = test::sampleGrid<float>(dims, test::SphereField{ centre });
   std::vector<float> wall(80 * 72, 1.0f);
   for (int i = 0; i < 80 * 36; ++i)

@@ -96,6 +96,18 @@ struct TorusField
   }
 };
 
+/// A torus with ripples on it, for a 48 x 44 x 40 volume: thin parts and several crossings
+/// per ray, so that the full, sparse, local and cell-by-cell searches, the cubic solve and
+/// refinement all run.
+struct RippledTorusField
+{
+  glm::dvec3 centre{ 23.5, 21.5, 19.5 };
+  double operator()(glm::dvec3 p) const
+  {
+    return TorusField{ centre, 13.0 }(p) + 1.5 * std::sin(0.9 * p.x) * std::cos(0.7 * p.y + 0.3 * p.z);
+  }
+};
+
 /// A linear ramp g . p + c: its trilinear interpolant is exact, so is every hit.
 struct RampField
 {
