@@ -170,12 +170,10 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
           if (containsIso(r.min, r.max, iso) && holdsEye(lo, hi))
             keep({ 0, 0, w - 1, h - 1, 0.0f, backOf(lo, hi) });
         }
-    // The shell's blocks, in parallel. A ray from the eye enters a block through a face
-    // turned to the eye (for parallel rays, to their direction). Where no such face is
-    // one of the shell's (every neighbour behind them may hold the isovalue) the ray was
-    // in that neighbour first, at a t no greater. It leaves a block through a face turned
-    // away; where no such face is one of the shell's, it goes on into a neighbour that
-    // may hold the isovalue, at a t no less.
+    // The shell's blocks, in parallel, as fronts. A ray from the eye enters a block through
+    // a face turned to the eye (for parallel rays, to their direction). Where no such face
+    // is one of the shell's (every neighbour behind them may hold the isovalue) the ray
+    // was in that neighbour first, at a t no greater.
     tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.shellSize), [&](const tbb::blocked_range<size_t>& range) {
       for (size_t k = range.begin(); k != range.end(); ++k)
       {
@@ -184,18 +182,14 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
         boxOf(entry.block, lo, hi);
         if (holdsEye(lo, hi))
           continue; // drawn above
-        uint32_t turned = 0, away = 0;
+        uint32_t turned = 0;
         for (int a = 0; a < 3; ++a)
         {
           const bool low = cam.parallel ? cam.rayDir[a] >= 0.0f : eye[a] <= lo[a] + margin[a];
           const bool high = cam.parallel ? cam.rayDir[a] <= 0.0f : eye[a] >= hi[a] - margin[a];
           turned |= uint32_t(low) << (2 * a) | uint32_t(high) << (2 * a + 1);
-          const bool awayLow = cam.parallel ? cam.rayDir[a] <= 0.0f : eye[a] >= lo[a] - margin[a];
-          const bool awayHigh = cam.parallel ? cam.rayDir[a] >= 0.0f : eye[a] <= hi[a] + margin[a];
-          away |= uint32_t(awayLow) << (2 * a) | uint32_t(awayHigh) << (2 * a + 1);
         }
-        const bool isFront = (turned & entry.faces) != 0, isBack = back && (away & entry.faces) != 0;
-        if (!isFront && !isBack)
+        if ((turned & entry.faces) == 0)
           continue;
         // The least t: the eye's distance from the box, or along parallel rays the
         // least depth of a corner (depthAlongRays); less a margin for the rays' rounding.
@@ -204,10 +198,36 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
         glm::ivec2 a, c;
         screenBox(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);
         if (a.x <= c.x && a.y <= c.y) // else off screen
-          keep({ a.x, a.y, c.x, c.y, isFront ? std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f) : kFar,
-            isBack ? backOf(lo, hi) : -1.0f });
+          keep({ a.x, a.y, c.x, c.y, std::max(0.0f, t * (1.0f - 1e-5f) - 1e-3f), -1.0f });
       }
     });
+    // The backs, per brick of the shell's blocks (FrontShellBrick), in parallel. A ray
+    // leaves a block through a face turned away from the eye; where no such face is one of
+    // the shell's, it goes on into a neighbour that may hold the isovalue, at a t no less.
+    // So the last such block a ray meets has a shell face turned away, and a face turned
+    // away from one of a brick's blocks is turned away from the union of their boxes too.
+    if (back)
+      tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, blocks.shellBrickCount), [&](const tbb::blocked_range<size_t>& range) {
+          for (size_t k = range.begin(); k != range.end(); ++k)
+          {
+            const FrontShellBrick& entry = blocks.shellBricks[k];
+            const glm::vec3 lo(entry.lo), hi(entry.hi);
+            uint32_t away = 0;
+            for (int a = 0; a < 3; ++a)
+            {
+              const bool low = cam.parallel ? cam.rayDir[a] <= 0.0f : eye[a] >= lo[a] - margin[a];
+              const bool high = cam.parallel ? cam.rayDir[a] >= 0.0f : eye[a] <= hi[a] + margin[a];
+              away |= uint32_t(low) << (2 * a) | uint32_t(high) << (2 * a + 1);
+            }
+            if ((away & entry.faces) == 0)
+              continue;
+            glm::ivec2 a, c;
+            screenBox(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);
+            if (a.x <= c.x && a.y <= c.y) // else off screen
+              keep({ a.x, a.y, c.x, c.y, kFar, backOf(lo, hi) });
+          }
+        });
     return used.load();
   };
   size_t n = visit(rects.size());
@@ -269,7 +289,9 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
         std::fill(back + size_t(ty0) * size_t(tw), back + size_t(ty1) * size_t(tw), screenBack);
       for (uint32_t e = start[band]; e != start[band + 1]; ++e)
       {
-        const FrontRect& r = rects[list[e]];
+        // A copy: through a reference the stores to `front` and `back` could change the
+        // rectangle (float aliases float), which kept the loops below from vector code.
+        const FrontRect r = rects[list[e]];
         for (int y = std::max(r.y0, y0); y <= std::min(r.y1, y1 - 1); ++y)
         {
           // A block drawn as a back only, or a front only, leaves the other buffer alone.

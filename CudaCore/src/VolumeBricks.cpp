@@ -149,6 +149,7 @@ void VolumeBricks::clear()
   clearance_.clear();
   clearanceValid_ = false;
   shell_.clear();
+  shellBricks_.clear();
   shellValid_ = false;
   valid_ = false;
 }
@@ -344,6 +345,7 @@ void VolumeBricks::updateFrontShell(float iso)
     return;
   shellValid_ = false;
   shell_.clear();
+  shellBricks_.clear();
   const FrontBlocks f = frontBlocks();
   const glm::ivec3 n = f.count;
   auto mayHold = [&](glm::ivec3 b) {
@@ -372,11 +374,32 @@ void VolumeBricks::updateFrontShell(float iso)
             shell_.push_back({ b, faces });
         }
     shell_.shrink_to_fit(); // grown by doubling; it is rebuilt only when the isovalue changes
+    // Each brick's slot in shellBricks_, -1 before its first block.
+    std::vector<int32_t> slot(stats_.size(), -1);
+    for (const FrontShellBlock& e : shell_)
+    {
+      const glm::ivec3 lo = e.block * kFrontBlock, hi = glm::min(lo + kFrontBlock, cells_);
+      const glm::ivec3 b = lo / size_;
+      int32_t& k = slot[size_t(b.x + int64_t(count_.x) * (b.y + int64_t(count_.y) * b.z))];
+      if (k < 0)
+      {
+        k = int32_t(shellBricks_.size());
+        shellBricks_.push_back({ lo, hi, e.faces });
+        continue;
+      }
+      FrontShellBrick& g = shellBricks_[size_t(k)];
+      g.lo = glm::min(g.lo, lo);
+      g.hi = glm::max(g.hi, hi);
+      g.faces |= e.faces;
+    }
+    shellBricks_.shrink_to_fit();
   }
   catch (const std::bad_alloc&)
   {
     shell_.clear();
     shell_.shrink_to_fit();
+    shellBricks_.clear();
+    shellBricks_.shrink_to_fit();
     return;
   }
   shellIso_ = iso;
@@ -393,6 +416,8 @@ FrontBlocks VolumeBricks::frontBlocks() const
   {
     f.shell = shell_.data();
     f.shellSize = shell_.size();
+    f.shellBricks = shellBricks_.data();
+    f.shellBrickCount = shellBricks_.size();
     f.shellIso = shellIso_;
     f.hasShell = true;
   }

@@ -334,6 +334,87 @@ TEST(Bricks, ClearanceIsTheChessboardDistanceToABrickThatMayHoldTheIsovalue)
   EXPECT_GE(farthest, 5); // the map was tested beyond a region's width
 }
 
+// The fronts' shell (FrontShellBlock) is every block that may hold the isovalue with the
+// faces whose neighbour cannot (or lies outside the grid), in index order; its bricks
+// (FrontShellBrick) group its blocks by the brick that holds each block's low corner, each
+// with the union of their boxes and of their faces. Checked against a direct computation,
+// with bricks a multiple of the blocks and not, and a NaN slab that holds nothing.
+TEST(Bricks, FrontShellIsTheBlocksBesideOnesThatCannotHoldTheIsovalueGroupedByBrick)
+{
+  const glm::ivec3 dims(50, 37, 29); // cells 49 x 36 x 28: blocks 13 x 9 x 7, the last ones partial
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const auto v = test::sampleGrid<float>(dims, [&](glm::dvec3 p) {
+    return p.x >= 40.0 && p.x < 45.0 ? double(nan) : 20.0 - glm::length(p - glm::dvec3(24, 17, 13));
+  });
+  for (const int B : { 8, 6 })
+    for (const float iso : { 1.0f, 12.0f, 100.0f })
+    {
+      SCOPED_TRACE(::testing::Message() << "bricks of " << B << ", iso " << iso);
+      VolumeBricks bricks;
+      ASSERT_EQ(bricks.build(test::describe(v, dims), B), Status::Ok);
+      EXPECT_FALSE(bricks.frontBlocks().hasShell);
+      bricks.updateFrontShell(iso);
+      const FrontBlocks f = bricks.frontBlocks();
+      ASSERT_TRUE(f.hasShell);
+      ASSERT_EQ(f.shellIso, iso);
+      const glm::ivec3 n = f.count;
+      ASSERT_EQ(n, glm::ivec3(13, 9, 7));
+      auto mayHold = [&](glm::ivec3 b) {
+        if (glm::any(glm::lessThan(b, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(b, n)))
+          return false;
+        const BrickRange& r = f.ranges[f.indexOf(b)];
+        return containsIso(r.min, r.max, iso);
+      };
+      std::vector<FrontShellBlock> shell;
+      std::vector<FrontShellBrick> byBrick(bricks.statistics().size());
+      for (int z = 0; z < n.z; ++z)
+        for (int y = 0; y < n.y; ++y)
+          for (int x = 0; x < n.x; ++x)
+          {
+            const glm::ivec3 b(x, y, z);
+            if (!mayHold(b))
+              continue;
+            uint32_t faces = 0;
+            for (int a = 0; a < 3; ++a)
+              for (int side = 0; side < 2; ++side)
+              {
+                glm::ivec3 nb = b;
+                nb[a] += side == 0 ? -1 : 1;
+                faces |= uint32_t(!mayHold(nb)) << (2 * a + side);
+              }
+            if (faces == 0)
+              continue;
+            shell.push_back({ b, faces });
+            const glm::ivec3 lo = b * kFrontBlock, hi = glm::min(lo + kFrontBlock, f.cells);
+            FrontShellBrick& g = byBrick[size_t(bricks.grid().indexOf(lo / B))];
+            g.lo = g.faces ? glm::min(g.lo, lo) : lo;
+            g.hi = g.faces ? glm::max(g.hi, hi) : hi;
+            g.faces |= faces;
+          }
+      EXPECT_EQ(shell.empty(), iso == 100.0f);
+      ASSERT_EQ(f.shellSize, shell.size());
+      for (size_t k = 0; k < shell.size(); ++k)
+      {
+        ASSERT_EQ(f.shell[k].block, shell[k].block) << k;
+        ASSERT_EQ(f.shell[k].faces, shell[k].faces) << k;
+      }
+      size_t groups = 0;
+      for (const FrontShellBrick& g : byBrick)
+        groups += g.faces != 0;
+      ASSERT_EQ(f.shellBrickCount, groups);
+      if (!shell.empty())
+        EXPECT_LT(groups, shell.size()); // fewer rectangles than blocks
+      for (size_t k = 0; k < f.shellBrickCount; ++k)
+      {
+        const FrontShellBrick& got = f.shellBricks[k];
+        const FrontShellBrick& want = byBrick[size_t(bricks.grid().indexOf(got.lo / B))];
+        EXPECT_EQ(got.lo, want.lo) << k;
+        EXPECT_EQ(got.hi, want.hi) << k;
+        EXPECT_EQ(got.faces, want.faces) << k;
+      }
+    }
+}
+
 TEST(Bricks, KappaFromVarianceIsTheLinearMap)
 {
   const float kMin = 0.1f, kMax = 0.3f, vMin = 2.0f, vMax = 10.0f;

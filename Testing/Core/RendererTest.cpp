@@ -559,7 +559,8 @@ TEST(Renderer, BrickBacksChangeNoFrame)
     (unsigned long long)samplesWith, (unsigned long long)samplesWithout, (unsigned long long)cellsWith,
     (unsigned long long)cellsWithout);
   EXPECT_LT(samplesWith, samplesWithout);
-  EXPECT_LT(cellsWith, cellsWithout * 24 / 25);
+  // Drawn per brick (FrontShellBrick) they save 4.0 % of the cells here (per block, 4.8 %).
+  EXPECT_LT(cellsWith, cellsWithout * 97 / 100);
 }
 
 // Bricks that cannot hold the isovalue are never sampled, even at a ray's last point: with

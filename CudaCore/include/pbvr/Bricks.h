@@ -79,6 +79,16 @@ struct FrontShellBlock
   uint32_t faces = 0;
 };
 
+/// The shell's blocks (FrontShellBlock) grouped by the brick of the grid that holds each
+/// block's low corner: the cells [lo, hi) of the union of their boxes and the union of
+/// their faces. The backs are drawn from these, one rectangle a brick rather than a block:
+/// a block's back is already its brick's, and the rectangles' count is the drawing's cost.
+struct FrontShellBrick
+{
+  glm::ivec3 lo{ 0 }, hi{ 0 };
+  uint32_t faces = 0;
+};
+
 /// The value ranges of the blocks of kFrontBlock^3 cells, x fastest: block b covers the
 /// cells [b kFrontBlock, (b+1) kFrontBlock) of each axis and its range holds every voxel
 /// they read, as a brick's does (NaN where none is finite).
@@ -93,6 +103,9 @@ struct FrontBlocks
   /// inside it.
   const FrontShellBlock* shell = nullptr;
   size_t shellSize = 0;
+  /// The shell grouped by brick (FrontShellBrick), in the order of their first blocks.
+  const FrontShellBrick* shellBricks = nullptr;
+  size_t shellBrickCount = 0;
   float shellIso = 0.0f;
   bool hasShell = false; ///< false where none was made
 

@@ -252,11 +252,11 @@ void quietTilesOf(const float* t, int width, int height, int radius, uint8_t* hi
 /// with a corner behind (or almost on) the eye's plane covers the screen.
 /// `back`, where not null, gets the same for the end of the rays, per tile of kBackTile²
 /// pixels (backTilesAcross(width) x backTilesAcross(height), row by row): the greatest t
-/// of the blocks whose rectangle covers one of its pixels, -1 where none does, each block
-/// at the greatest t of any point of the bricks of `p.settings.brickSize` cells that hold
-/// it.
-/// Those drawn are the shell's blocks with a face turned away from the eye (a ray leaves
-/// the last such block it meets through one) and the blocks that hold the eye. So a ray
+/// of the boxes whose rectangle covers one of its pixels, -1 where none does, each box at
+/// the greatest t of any point of the bricks of `p.settings.brickSize` cells that hold it.
+/// Those drawn are the shell's bricks (FrontShellBrick: the union of a brick's shell
+/// blocks) with a shell face turned away from the eye (a ray leaves the last block that
+/// may hold the isovalue it meets through one) and the blocks that hold the eye. So a ray
 /// leaves the last brick that holds a block that may hold the isovalue before its tile's
 /// back: a sampled walk's steps, which brick faces cut, are the same up to there.
 /// Returns false, with both untouched, where the rays do not start at the eye (an unusual

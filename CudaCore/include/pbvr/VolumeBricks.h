@@ -30,7 +30,7 @@ public:
   /// memory for it the grid has none and the walks use the regions alone.
   void updateClearance(float iso);
 
-  /// FrontBlocks::shell for `iso`, rebuilt where the isovalue or the statistics changed
+  /// FrontBlocks::shell and shellBricks for `iso`, rebuilt where the isovalue or the statistics changed
   /// since the last call: one pass over the blocks. Without memory for it there is none.
   void updateFrontShell(float iso);
 
@@ -50,7 +50,8 @@ public:
   size_t bytes() const
   {
     return stats_.size() * sizeof(BrickStatistics) + (regions_.size() + blocks_.size()) * sizeof(BrickRange) +
-      clearance_.size() + shell_.capacity() * sizeof(FrontShellBlock);
+      clearance_.size() + shell_.capacity() * sizeof(FrontShellBlock) +
+      shellBricks_.capacity() * sizeof(FrontShellBrick);
   }
   void clear();
 
@@ -64,6 +65,7 @@ private:
   float clearanceIso_ = 0.0f;
   bool clearanceValid_ = false;
   std::vector<FrontShellBlock> shell_; ///< frontBlocks().shell
+  std::vector<FrontShellBrick> shellBricks_; ///< frontBlocks().shellBricks
   float shellIso_ = 0.0f;
   bool shellValid_ = false;
   glm::ivec3 count_{ 0 }, cells_{ 0 }, regionCount_{ 0 }, blockCount_{ 0 };
