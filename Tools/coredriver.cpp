@@ -4,8 +4,8 @@
 // 512² (SIZE=n), the bench's start view and distance, 1° of azimuth a frame, CpuRenderer
 // called directly with the mapper's defaults and a headlight. It prints the mean frame time
 // (frames 1 on) and a hash of the colour and depth images. Environment:
-//   STATS=1        a line per frame: its kind, time, hits, samples, pixels by traversal and
-//                  the motion radius;
+//   STATS=1        a line per frame: its kind, time, hits, samples, pixels by traversal, the
+//                  motion radius and the fronts' shell (blocks, and the bricks that hold them);
 //   CG=k, CGSTOP=k callgrind counts from frame k (to the end, or to frame CGSTOP), when run
 //                  as valgrind --tool=callgrind --instr-atstart=no;
 //   ISO2=v ISO2AT=k the isovalue moves to v at frame k, rendered interactively (a preview);
@@ -168,10 +168,15 @@ int main(int argc, char** argv)
     h = fnv(view.rgba.data(), view.rgba.size(), h);
     h = fnv(view.depth.data(), view.depth.size() * 4, h);
     if (getenv("STATS"))
-      printf("frame %d kind %d %.2f ms hits %llu samples %llu full %llu local %llu sparse %llu kept %llu radius %d\n", f, int(st.kind), ms,
+    {
+      const pbvr::FrontBlocks fb = bricks.frontBlocks();
+      printf("frame %d kind %d %.2f ms hits %llu samples %llu full %llu local %llu sparse %llu kept %llu radius %d "
+             "shell %zu blocks %zu bricks\n", f, int(st.kind), ms,
         (unsigned long long)st.hits, (unsigned long long)st.samples,
         (unsigned long long)st.pixels[int(pbvr::TraversalKind::Full)], (unsigned long long)st.pixels[int(pbvr::TraversalKind::Local)],
-        (unsigned long long)st.pixels[int(pbvr::TraversalKind::Sparse)], (unsigned long long)st.pixels[int(pbvr::TraversalKind::KeptMiss)], st.motionRadius);
+        (unsigned long long)st.pixels[int(pbvr::TraversalKind::Sparse)], (unsigned long long)st.pixels[int(pbvr::TraversalKind::KeptMiss)], st.motionRadius,
+        fb.shellSize, fb.shellBrickCount);
+    }
   }
   CALLGRIND_STOP_INSTRUMENTATION;
   printf("mean_ms %.3f hash %016llx\n", n ? sum / n : 0.0, (unsigned long long)h);

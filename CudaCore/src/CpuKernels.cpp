@@ -294,7 +294,7 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
         const FrontRect r = rects[list[e]];
         for (int y = std::max(r.y0, y0); y <= std::min(r.y1, y1 - 1); ++y)
         {
-          // A block drawn as a back only, or a front only, leaves the other buffer alone.
+          // A front's rectangle leaves the backs alone, and a back's the fronts.
           const size_t row = size_t(y) * size_t(w);
           if (r.t < kFar)
             for (int x = r.x0; x <= r.x1; ++x)

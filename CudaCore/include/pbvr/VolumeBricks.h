@@ -30,8 +30,9 @@ public:
   /// memory for it the grid has none and the walks use the regions alone.
   void updateClearance(float iso);
 
-  /// FrontBlocks::shell and shellBricks for `iso`, rebuilt where the isovalue or the statistics changed
-  /// since the last call: one pass over the blocks. Without memory for it there is none.
+  /// FrontBlocks::shell and shellBricks for `iso`, rebuilt where the isovalue or the
+  /// statistics changed since the last call: one pass over the blocks, then one over the
+  /// shell. Without memory for them there is none.
   void updateFrontShell(float iso);
 
   BrickGrid grid() const;
