@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <random>
 #include <type_traits>
 
@@ -359,36 +360,37 @@ TEST(Bricks, FrontShellIsTheBlocksBesideOnesThatCannotHoldTheIsovalueGroupedByBr
       ASSERT_EQ(f.shellIso, iso);
       const glm::ivec3 n = f.count;
       ASSERT_EQ(n, glm::ivec3(13, 9, 7));
-      auto mayHold = [&](glm::ivec3 b) {
-        if (glm::any(glm::lessThan(b, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(b, n)))
+      // The blocks' ranges from the voxels, not from the library's; the faces by the six
+      // steps, bit k for step k (x low, x high, y low, ...).
+      glm::ivec3 counted;
+      const std::vector<NaiveBrick> ref = naiveBricks(v, dims, kFrontBlock, counted);
+      ASSERT_EQ(counted, n);
+      auto holds = [&](glm::ivec3 b) {
+        if (b.x < 0 || b.y < 0 || b.z < 0 || b.x >= n.x || b.y >= n.y || b.z >= n.z)
           return false;
-        const BrickRange& r = f.ranges[f.indexOf(b)];
-        return containsIso(r.min, r.max, iso);
+        const NaiveBrick& r = ref[size_t(b.x + n.x * (b.y + n.y * b.z))];
+        return r.min <= double(iso) && double(iso) <= r.max; // false for NaN
       };
+      const glm::ivec3 steps[6] = { { -1, 0, 0 }, { 1, 0, 0 }, { 0, -1, 0 }, { 0, 1, 0 }, { 0, 0, -1 }, { 0, 0, 1 } };
       std::vector<FrontShellBlock> shell;
-      std::vector<FrontShellBrick> byBrick(bricks.statistics().size());
+      std::map<int64_t, FrontShellBrick> byBrick;
       for (int z = 0; z < n.z; ++z)
         for (int y = 0; y < n.y; ++y)
           for (int x = 0; x < n.x; ++x)
           {
             const glm::ivec3 b(x, y, z);
-            if (!mayHold(b))
-              continue;
             uint32_t faces = 0;
-            for (int a = 0; a < 3; ++a)
-              for (int side = 0; side < 2; ++side)
-              {
-                glm::ivec3 nb = b;
-                nb[a] += side == 0 ? -1 : 1;
-                faces |= uint32_t(!mayHold(nb)) << (2 * a + side);
-              }
-            if (faces == 0)
+            for (int k = 0; k < 6; ++k)
+              if (!holds(b + steps[k]))
+                faces |= 1u << k;
+            if (!holds(b) || faces == 0)
               continue;
             shell.push_back({ b, faces });
             const glm::ivec3 lo = b * kFrontBlock, hi = glm::min(lo + kFrontBlock, f.cells);
-            FrontShellBrick& g = byBrick[size_t(bricks.grid().indexOf(lo / B))];
-            g.lo = g.faces ? glm::min(g.lo, lo) : lo;
-            g.hi = g.faces ? glm::max(g.hi, hi) : hi;
+            const auto at = byBrick.emplace(bricks.grid().indexOf(lo / B), FrontShellBrick{ lo, hi, faces });
+            FrontShellBrick& g = at.first->second;
+            g.lo = glm::min(g.lo, lo);
+            g.hi = glm::max(g.hi, hi);
             g.faces |= faces;
           }
       EXPECT_EQ(shell.empty(), iso == 100.0f);
@@ -398,19 +400,17 @@ TEST(Bricks, FrontShellIsTheBlocksBesideOnesThatCannotHoldTheIsovalueGroupedByBr
         ASSERT_EQ(f.shell[k].block, shell[k].block) << k;
         ASSERT_EQ(f.shell[k].faces, shell[k].faces) << k;
       }
-      size_t groups = 0;
-      for (const FrontShellBrick& g : byBrick)
-        groups += g.faces != 0;
-      ASSERT_EQ(f.shellBrickCount, groups);
+      ASSERT_EQ(f.shellBrickCount, byBrick.size());
       if (!shell.empty())
-        EXPECT_LT(groups, shell.size()); // fewer rectangles than blocks
+        EXPECT_LT(byBrick.size(), shell.size()); // fewer rectangles than blocks
       for (size_t k = 0; k < f.shellBrickCount; ++k)
       {
         const FrontShellBrick& got = f.shellBricks[k];
-        const FrontShellBrick& want = byBrick[size_t(bricks.grid().indexOf(got.lo / B))];
-        EXPECT_EQ(got.lo, want.lo) << k;
-        EXPECT_EQ(got.hi, want.hi) << k;
-        EXPECT_EQ(got.faces, want.faces) << k;
+        const auto want = byBrick.find(bricks.grid().indexOf(got.lo / B));
+        ASSERT_NE(want, byBrick.end()) << k;
+        EXPECT_EQ(got.lo, want->second.lo) << k;
+        EXPECT_EQ(got.hi, want->second.hi) << k;
+        EXPECT_EQ(got.faces, want->second.faces) << k;
       }
     }
 }
