@@ -119,6 +119,20 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
     return !cam.parallel && glm::all(glm::greaterThanEqual(eye, lo - margin)) &&
       glm::all(glm::lessThanEqual(eye, hi + margin));
   };
+  // The faces of the box [lo, hi] (bits as FrontShellBlock::faces) turned to the eye
+  // (s = 1) or away from it (s = -1), within the margin; for parallel rays, against or
+  // along their direction. A ray from the eye enters the box by a face turned to it and
+  // leaves by one turned away.
+  auto facesTurned = [&](glm::vec3 lo, glm::vec3 hi, float s) {
+    uint32_t bits = 0;
+    for (int a = 0; a < 3; ++a)
+    {
+      const bool low = cam.parallel ? s * cam.rayDir[a] >= 0.0f : s * (lo[a] - eye[a]) >= -margin[a];
+      const bool high = cam.parallel ? s * cam.rayDir[a] <= 0.0f : s * (eye[a] - hi[a]) >= -margin[a];
+      bits |= uint32_t(low) << (2 * a) | uint32_t(high) << (2 * a + 1);
+    }
+    return bits;
+  };
   auto boxOf = [&](glm::ivec3 b, glm::vec3& lo, glm::vec3& hi) {
     lo = glm::vec3(b * kFrontBlock);
     hi = glm::min(lo + float(kFrontBlock), cells);
@@ -182,14 +196,7 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
         boxOf(entry.block, lo, hi);
         if (holdsEye(lo, hi))
           continue; // drawn above
-        uint32_t turned = 0;
-        for (int a = 0; a < 3; ++a)
-        {
-          const bool low = cam.parallel ? cam.rayDir[a] >= 0.0f : eye[a] <= lo[a] + margin[a];
-          const bool high = cam.parallel ? cam.rayDir[a] <= 0.0f : eye[a] >= hi[a] - margin[a];
-          turned |= uint32_t(low) << (2 * a) | uint32_t(high) << (2 * a + 1);
-        }
-        if ((turned & entry.faces) == 0)
+        if ((facesTurned(lo, hi, 1.0f) & entry.faces) == 0)
           continue;
         // The least t: the eye's distance from the box, or along parallel rays the
         // least depth of a corner (depthAlongRays); less a margin for the rays' rounding.
@@ -213,14 +220,7 @@ bool brickFronts(const FrameParams& p, const FrontBlocks& blocks, std::vector<Fr
           {
             const FrontShellBrick& entry = blocks.shellBricks[k];
             const glm::vec3 lo(entry.lo), hi(entry.hi);
-            uint32_t away = 0;
-            for (int a = 0; a < 3; ++a)
-            {
-              const bool low = cam.parallel ? cam.rayDir[a] <= 0.0f : eye[a] >= lo[a] - margin[a];
-              const bool high = cam.parallel ? cam.rayDir[a] >= 0.0f : eye[a] <= hi[a] + margin[a];
-              away |= uint32_t(low) << (2 * a) | uint32_t(high) << (2 * a + 1);
-            }
-            if ((away & entry.faces) == 0)
+            if ((facesTurned(lo, hi, -1.0f) & entry.faces) == 0)
               continue;
             glm::ivec2 a, c;
             screenBox(cam.indexToClip, lo, hi, w, h, a, c, kFrontMarginPixels);

@@ -376,21 +376,21 @@ void VolumeBricks::updateFrontShell(float iso)
     shell_.shrink_to_fit(); // grown by doubling; it is rebuilt only when the isovalue changes
     // Each brick's slot in shellBricks_, -1 before its first block.
     std::vector<int32_t> slot(stats_.size(), -1);
+    const BrickGrid g = grid();
     for (const FrontShellBlock& e : shell_)
     {
       const glm::ivec3 lo = e.block * kFrontBlock, hi = glm::min(lo + kFrontBlock, cells_);
-      const glm::ivec3 b = lo / size_;
-      int32_t& k = slot[size_t(b.x + int64_t(count_.x) * (b.y + int64_t(count_.y) * b.z))];
+      int32_t& k = slot[size_t(g.indexOf(lo / size_))];
       if (k < 0)
       {
         k = int32_t(shellBricks_.size());
         shellBricks_.push_back({ lo, hi, e.faces });
         continue;
       }
-      FrontShellBrick& g = shellBricks_[size_t(k)];
-      g.lo = glm::min(g.lo, lo);
-      g.hi = glm::max(g.hi, hi);
-      g.faces |= e.faces;
+      FrontShellBrick& u = shellBricks_[size_t(k)];
+      u.lo = glm::min(u.lo, lo);
+      u.hi = glm::max(u.hi, hi);
+      u.faces |= e.faces;
     }
     shellBricks_.shrink_to_fit();
   }
